@@ -1,0 +1,91 @@
+//! One error enum per domain: LTI algebra, plant files, design files, the nonlinear model.
+//! Each variant names the thing that went wrong and carries the values that did.
+
+use thiserror::Error;
+
+/// Errors of the LTI algebra (polynomials, transfer functions, state space).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LtiError {
+    /// A coefficient is NaN or infinite.
+    #[error("{what}: coefficient {index} is {value}; every coefficient must be a finite number")]
+    NotFinite { what: String, index: usize, value: f64 },
+    /// The denominator is the zero polynomial.
+    #[error("{what}: the denominator is zero; give at least one non-zero coefficient")]
+    ZeroDenominator { what: String },
+    /// The numerator degree exceeds the denominator degree, so no state-space realisation exists.
+    #[error(
+        "{what} is improper: numerator degree {num_degree} > denominator degree {den_degree}; \
+         add poles so that the numerator degree is at most the denominator degree"
+    )]
+    Improper { what: String, num_degree: usize, den_degree: usize },
+    /// A time step or sample time that must be positive is not.
+    #[error("{what} must be a positive finite number of seconds, got {value}")]
+    BadTimeStep { what: String, value: f64 },
+}
+
+/// Errors reading a plant description (the TOML parameter table).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlantError {
+    /// The file could not be read from disk.
+    #[error("cannot read plant file {path}: {message}")]
+    Io { path: String, message: String },
+    /// The text is not valid TOML.
+    #[error("plant file is not valid TOML: {message}")]
+    Syntax { message: String },
+    /// A top-level table names no known parameter.
+    #[error("unknown parameter `{name}`; the parameters are {allowed}")]
+    UnknownParameter { name: String, allowed: String },
+    /// A parameter table holds a key other than nominal, min, max, unit.
+    #[error("parameter `{param}`: unknown key `{key}`; the keys are nominal, min, max, unit")]
+    UnknownKey { param: String, key: String },
+    /// A parameter is absent.
+    #[error("parameter `{param}` is missing; add a [{param}] table with nominal, min, max, unit")]
+    MissingParameter { param: String },
+    /// A parameter's entry is not a table.
+    #[error("parameter `{param}` must be a table with nominal, min, max, unit")]
+    NotATable { param: String },
+    /// A field of a parameter table is absent.
+    #[error("parameter `{param}`: field `{field}` is missing")]
+    MissingField { param: String, field: String },
+    /// A field has the wrong TOML type.
+    #[error("parameter `{param}`: field `{field}` must be {expected}")]
+    WrongType { param: String, field: String, expected: String },
+    /// A number is NaN or infinite.
+    #[error("parameter `{param}`: field `{field}` is {value}; it must be a finite number")]
+    NotFinite { param: String, field: String, value: f64 },
+    /// The unit is not the SI unit the model works in.
+    #[error("parameter `{param}`: unit `{found}` is not accepted; write the value in {expected}")]
+    WrongUnit { param: String, found: String, expected: String },
+    /// `min` is greater than `max`.
+    #[error("parameter `{param}`: min {min} is greater than max {max}")]
+    MinAboveMax { param: String, min: f64, max: f64 },
+    /// The nominal value lies outside `[min, max]`.
+    #[error("parameter `{param}`: nominal {nominal} is outside [min, max] = [{min}, {max}]")]
+    NominalOutOfRange { param: String, nominal: f64, min: f64, max: f64 },
+    /// A value is outside what the physics allows (a negative mass, a negative time constant).
+    #[error("parameter `{param}`: field `{field}` is {value}; it must be {allowed}")]
+    Unphysical { param: String, field: String, value: f64, allowed: String },
+    /// A name in a list of parameters to vary is not a parameter.
+    #[error("`{name}` is not a parameter; choose from {allowed}")]
+    UnknownVaried { name: String, allowed: String },
+    /// A grid needs at least one point per parameter.
+    #[error("points per parameter must be at least 1, got {points}")]
+    TooFewPoints { points: usize },
+}
+
+/// Errors reading a design (the JSON file holding controller, prefilter and specs).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DesignError {
+    /// The file could not be read from disk.
+    #[error("cannot read design file {path}: {message}")]
+    Io { path: String, message: String },
+    /// The text is not valid JSON, or a key is unknown, missing or of the wrong type.
+    #[error("design file: {message}")]
+    Format { message: String },
+    /// A transfer function of the design is unusable.
+    #[error("design file: {0}")]
+    Lti(#[from] LtiError),
+    /// A spec value is out of its allowed range.
+    #[error("design file: `{field}` is {value}; it must be {allowed}")]
+    BadSpec { field: String, value: f64, allowed: String },
+}

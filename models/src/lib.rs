@@ -1,0 +1,46 @@
+//! # models: the shared core of hydraulic-qft
+//!
+//! Everything the `qft` program and the FMUs compute lives here, once.
+//!
+//! ## A tour
+//!
+//! Polynomials and transfer functions use python-control's vocabulary and its coefficient
+//! order (descending powers of `s`):
+//!
+//! ```
+//! use models::tf::Tf;
+//! // 1/(0.035 s + 1): the valve lag of the paper, -3 dB at its corner frequency.
+//! let lag = Tf::new(vec![1.0], vec![0.035, 1.0], "valve").unwrap();
+//! assert!((lag.mag_db(1.0 / 0.035) + 3.0103).abs() < 1e-4);
+//! let closed = lag.series(&Tf::gain(10.0)).feedback(&Tf::gain(1.0));
+//! assert!((closed.dcgain() - 10.0 / 11.0).abs() < 1e-12);
+//! ```
+//!
+//! The actuator of the paper is [`actuator::Actuator::paper`]: ten uncertain parameters with
+//! SI units. A plant set is a Cartesian grid over any of them:
+//!
+//! ```
+//! use models::actuator::{grid, Actuator, Param};
+//! let plants = grid(&Actuator::paper(), &Param::ALL, 3).unwrap();
+//! assert_eq!(plants.len(), 59049);
+//! let (gain_db, phase_deg) = plants[0].nichols(5.0);
+//! assert!(gain_db > 61.0 && phase_deg < -97.0);
+//! ```
+//!
+//! The robust analysis of a controller `K` and prefilter `F` over such a set is
+//! [`analysis::analyze`]; the paper's own `K`, `F` and specs are [`design::Design::paper`].
+//!
+//! ## Modules
+//! - [`poly`], [`tf`], [`ss`]: LTI algebra, frequency response, ZOH discretisation, simulation.
+//! - [`actuator`]: the linear plant `G(s; p)`, the uncertainty box, plant files, plant grids.
+//! - [`nonlinear`] and [`ode`]: the nonlinear actuator and its error-controlled integrator.
+//! - [`specs`]: the paper's tracking bounds and design frequencies.
+//! - [`design`]: a design (controller, prefilter, specs) and its JSON file.
+//! - [`analysis`]: robust analysis over a plant set.
+//! - [`error`]: one error enum per domain.
+
+pub mod actuator;
+pub mod error;
+pub mod poly;
+pub mod ss;
+pub mod tf;
