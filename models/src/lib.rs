@@ -40,7 +40,10 @@
 //! - [`error`]: one error enum per domain.
 
 pub mod actuator;
+pub mod analysis;
+pub mod design;
 pub mod error;
 pub mod poly;
+pub mod specs;
 pub mod ss;
 pub mod tf;

@@ -1,0 +1,72 @@
+//! The inputs every subcommand shares: the plant (`--plant`), the design (`--design`) and the
+//! plant set (`--vary`, `--points`).
+
+use std::path::PathBuf;
+
+use clap::Args;
+use models::actuator::{Actuator, Param, PlantParams, grid};
+use models::design::Design;
+use models::error::{DesignError, PlantError};
+
+/// A user input that could not be used; the message names the field and what is allowed.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    /// A flag value outside its range.
+    #[error("--{flag} {value}: {allowed}")]
+    Flag { flag: &'static str, value: String, allowed: &'static str },
+}
+
+#[derive(Args, Debug)]
+pub struct PlantArgs {
+    /// Plant file (TOML, one table per parameter); default: the paper's actuator (Table 1).
+    #[arg(long, value_name = "FILE.toml")]
+    pub plant: Option<PathBuf>,
+    /// Parameters to vary, comma separated; the others stay at nominal.
+    #[arg(long, value_name = "ke,Ks,...", default_value = "ke,Ks,Kp,C,d,ma,Ai,Ao,ksp,tau")]
+    pub vary: String,
+    /// Grid points per varied parameter (3 = min, nominal, max).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub points: usize,
+}
+
+impl PlantArgs {
+    pub fn actuator(&self) -> Result<Actuator, InputError> {
+        Ok(match &self.plant {
+            Some(path) => Actuator::from_file(path)?,
+            None => Actuator::paper(),
+        })
+    }
+
+    /// The Cartesian plant set the flags describe.
+    pub fn plants(&self, actuator: &Actuator) -> Result<Vec<PlantParams>, InputError> {
+        if self.points == 0 || self.points > 50 {
+            return Err(InputError::Flag {
+                flag: "points",
+                value: self.points.to_string(),
+                allowed: "give 1 to 50 points per parameter (3 is min, nominal, max)",
+            });
+        }
+        let vary = Param::parse_list(&self.vary)?;
+        let count = (self.points as f64).powi(vary.len() as i32);
+        if count > 5e7 {
+            return Err(InputError::Flag {
+                flag: "points",
+                value: self.points.to_string(),
+                allowed: "the grid would exceed 50 million plants; use fewer points or vary fewer parameters",
+            });
+        }
+        Ok(grid(actuator, &vary, self.points)?)
+    }
+}
+
+/// `--design paper` or a design JSON file.
+pub fn design(spec: &str) -> Result<Design, InputError> {
+    Ok(match spec {
+        "paper" => Design::paper(),
+        path => Design::from_file(std::path::Path::new(path))?,
+    })
+}

@@ -1,0 +1,339 @@
+//! Robust analysis of a design over a plant set: tracking spread and bounds at the design
+//! frequencies, the worst `|L/(1+L)|` on a dense grid, closed-loop stability of every plant,
+//! nominal crossover and bandwidth.
+//!
+//! `L = G K` is the loop, `T = L/(1+L)` the closed loop without prefilter, `F T` with it.
+//! The plant sweep runs on all cores (rayon); each plant is evaluated from its parameters in
+//! closed form ([`PlantParams::freqresp`]) against a precomputed `K(jw)`, and `|T|^2` is
+//! compared without square roots or logarithms, which keeps the full 59049 x 2000 sweep fast.
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::actuator::PlantParams;
+use crate::design::Design;
+use crate::poly::Poly;
+use crate::tf::{Tf, db, logspace};
+
+/// The dense frequency grid of the analysis: `n` log-spaced points from 0.01 to 1000 rad/s.
+pub fn dense_grid(n: usize) -> Vec<f64> {
+    logspace(0.01, 1000.0, n)
+}
+
+/// What `qft analyze` reports. Per-frequency lists follow `frequencies`; gains are in dB.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Analysis {
+    pub plants: usize,
+    pub frequencies: Vec<f64>,
+    /// Max over plants of `|T|` dB, no prefilter.
+    pub cl_max_db: Vec<f64>,
+    pub cl_min_db: Vec<f64>,
+    pub spread_db: Vec<f64>,
+    /// `|Bu| dB - |Bl| dB`.
+    pub allowed_db: Vec<f64>,
+    /// Spread within the allowed band at every design frequency.
+    pub tracking_met: bool,
+    /// Max over plants of `|F T|` dB.
+    pub pf_max_db: Vec<f64>,
+    pub pf_min_db: Vec<f64>,
+    pub upper_db: Vec<f64>,
+    pub lower_db: Vec<f64>,
+    /// Every plant's `|F T|` between `|Bl|` and `|Bu|` at the design frequencies.
+    pub within_bounds: bool,
+    /// Max over plants and dense frequencies of `|T|` (absolute, not dB).
+    pub worst_m: f64,
+    pub worst_m_frequency: f64,
+    /// The bound `worst_m` is checked against.
+    pub m_bound: f64,
+    pub stability_met: bool,
+    /// Plants whose closed loop has a pole with real part >= 0.
+    pub unstable: usize,
+    /// Number of dense frequencies.
+    pub dense: usize,
+    /// Nominal loop `|G0 K| = 1`, rad/s (the first crossing).
+    pub crossover_rad_s: Option<f64>,
+    /// Nominal closed loop `|T0|` = -3 dB, rad/s (the first crossing).
+    pub bandwidth_rad_s: Option<f64>,
+}
+
+/// Extremes over a chunk of plants, merged across threads.
+#[derive(Debug, Clone)]
+struct Extremes {
+    cl_max: Vec<f64>,
+    cl_min: Vec<f64>,
+    pf_max: Vec<f64>,
+    pf_min: Vec<f64>,
+    worst_t2: f64,
+    worst_index: usize,
+    unstable: usize,
+}
+
+impl Extremes {
+    fn new(n: usize) -> Extremes {
+        Extremes {
+            cl_max: vec![f64::NEG_INFINITY; n],
+            cl_min: vec![f64::INFINITY; n],
+            pf_max: vec![f64::NEG_INFINITY; n],
+            pf_min: vec![f64::INFINITY; n],
+            worst_t2: f64::NEG_INFINITY,
+            worst_index: 0,
+            unstable: 0,
+        }
+    }
+
+    fn merge(mut self, o: Extremes) -> Extremes {
+        for i in 0..self.cl_max.len() {
+            self.cl_max[i] = self.cl_max[i].max(o.cl_max[i]);
+            self.cl_min[i] = self.cl_min[i].min(o.cl_min[i]);
+            self.pf_max[i] = self.pf_max[i].max(o.pf_max[i]);
+            self.pf_min[i] = self.pf_min[i].min(o.pf_min[i]);
+        }
+        if o.worst_t2 > self.worst_t2 || (o.worst_t2 == self.worst_t2 && o.worst_index < self.worst_index) {
+            self.worst_t2 = o.worst_t2;
+            self.worst_index = o.worst_index;
+        }
+        self.unstable += o.unstable;
+        self
+    }
+}
+
+/// The dense grid in the layout the inner loop wants: frequencies and `K(jw)` as separate arrays.
+struct DenseLoop {
+    w: Vec<f64>,
+    k_re: Vec<f64>,
+    k_im: Vec<f64>,
+}
+
+/// Analyses `design` over `plants`; `nominal` gives the crossover and bandwidth, `dense` the
+/// frequencies of the stability check.
+pub fn analyze(plants: &[PlantParams], nominal: &PlantParams, design: &Design, dense: &[f64]) -> Analysis {
+    let specs = &design.specs;
+    let freqs = &specs.frequencies;
+    let k_design: Vec<Complex64> = freqs.iter().map(|&w| design.controller.freqresp(w)).collect();
+    let f2: Vec<f64> = freqs.iter().map(|&w| design.prefilter.freqresp(w).norm_sqr()).collect();
+    let dense_k: Vec<Complex64> = dense.iter().map(|&w| design.controller.freqresp(w)).collect();
+    let dense_loop = DenseLoop {
+        w: dense.to_vec(),
+        k_re: dense_k.iter().map(|k| k.re).collect(),
+        k_im: dense_k.iter().map(|k| k.im).collect(),
+    };
+
+    let ext = plants
+        .par_chunks(256)
+        .map(|chunk| {
+            let mut e = Extremes::new(freqs.len());
+            for p in chunk {
+                design_frequencies(p, freqs, &k_design, &f2, &mut e);
+                let (t2, i) = worst_closed_loop(p, &dense_loop);
+                if t2 > e.worst_t2 {
+                    e.worst_t2 = t2;
+                    e.worst_index = i;
+                }
+                e.unstable += usize::from(!closed_loop_stable(p, &design.controller));
+            }
+            e
+        })
+        .reduce(|| Extremes::new(freqs.len()), Extremes::merge);
+
+    let to_db = |v: &[f64]| v.iter().map(|&x| 10.0 * x.log10()).collect::<Vec<_>>();
+    let (cl_max_db, cl_min_db) = (to_db(&ext.cl_max), to_db(&ext.cl_min));
+    let (pf_max_db, pf_min_db) = (to_db(&ext.pf_max), to_db(&ext.pf_min));
+    let spread_db: Vec<f64> = cl_max_db.iter().zip(&cl_min_db).map(|(a, b)| a - b).collect();
+    let allowed_db = specs.allowed_db();
+    let upper_db: Vec<f64> = freqs.iter().map(|&w| specs.upper.mag_db(w)).collect();
+    let lower_db: Vec<f64> = freqs.iter().map(|&w| specs.lower.mag_db(w)).collect();
+    let within_bounds = (0..freqs.len()).all(|i| pf_max_db[i] <= upper_db[i] && pf_min_db[i] >= lower_db[i]);
+    let worst_m = ext.worst_t2.sqrt();
+    let nominal_loop = nominal.tf().series(&design.controller);
+    Analysis {
+        plants: plants.len(),
+        frequencies: freqs.clone(),
+        tracking_met: spread_db.iter().zip(&allowed_db).all(|(s, a)| s <= a),
+        cl_max_db,
+        cl_min_db,
+        spread_db,
+        allowed_db,
+        pf_max_db,
+        pf_min_db,
+        upper_db,
+        lower_db,
+        within_bounds,
+        worst_m,
+        worst_m_frequency: dense.get(ext.worst_index).copied().unwrap_or(f64::NAN),
+        m_bound: specs.m,
+        stability_met: worst_m <= specs.m,
+        unstable: ext.unstable,
+        dense: dense.len(),
+        crossover_rad_s: first_crossing(&nominal_loop, dense, 0.0),
+        bandwidth_rad_s: first_crossing(&nominal_loop.feedback(&Tf::gain(1.0)), dense, -3.0),
+    }
+}
+
+/// `|T|^2` and `|F T|^2` of one plant at the design frequencies, folded into the extremes.
+fn design_frequencies(p: &PlantParams, freqs: &[f64], k: &[Complex64], f2: &[f64], e: &mut Extremes) {
+    for i in 0..freqs.len() {
+        let l = p.freqresp(freqs[i]) * k[i];
+        let t2 = l.norm_sqr() / (l + 1.0).norm_sqr();
+        e.cl_max[i] = e.cl_max[i].max(t2);
+        e.cl_min[i] = e.cl_min[i].min(t2);
+        e.pf_max[i] = e.pf_max[i].max(t2 * f2[i]);
+        e.pf_min[i] = e.pf_min[i].min(t2 * f2[i]);
+    }
+}
+
+/// The largest `|T(jw)|^2` of one plant over the dense grid and its index.
+///
+/// `T = g K / (den + g K)` with `G = g/den`, so no complex division is needed; four frequencies
+/// are processed per iteration so the compiler can keep them in vector registers.
+fn worst_closed_loop(p: &PlantParams, dl: &DenseLoop) -> (f64, usize) {
+    const LANES: usize = 4;
+    let [ke, ks, kp, c, d, ma, ai, ao, ksp, tau] = p.0;
+    let g = ksp * ks * ke * (ai + ao);
+    let a2 = ai * ai + ao * ao;
+    let t2_at = |w: f64, k_re: f64, k_im: f64| -> f64 {
+        // den = (1 + j tau w) [ (Kp + j C w)(ke - ma w^2 + j d w) + j A2 w ]
+        let (mr, mi) = (ke - ma * w * w, d * w);
+        let (fr, fi) = (kp * mr - c * w * mi, kp * mi + c * w * mr + a2 * w);
+        let (dr, di) = (fr - tau * w * fi, fi + tau * w * fr);
+        let (nr, ni) = (g * k_re, g * k_im);
+        let (sr, si) = (dr + nr, di + ni);
+        (nr * nr + ni * ni) / (sr * sr + si * si)
+    };
+    let n = dl.w.len();
+    let full = n / LANES * LANES;
+    let mut best = [f64::NEG_INFINITY; LANES];
+    for base in (0..full).step_by(LANES) {
+        for lane in 0..LANES {
+            let i = base + lane;
+            best[lane] = best[lane].max(t2_at(dl.w[i], dl.k_re[i], dl.k_im[i]));
+        }
+    }
+    let mut worst = best.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    for i in full..n {
+        worst = worst.max(t2_at(dl.w[i], dl.k_re[i], dl.k_im[i]));
+    }
+    // Only the first index attaining the maximum is wanted; find it in one more (cheap) pass
+    // that stops there.
+    let index = (0..n).find(|&i| t2_at(dl.w[i], dl.k_re[i], dl.k_im[i]) == worst).unwrap_or(0);
+    (worst, index)
+}
+
+/// True when every root of `den_G den_K + num_G num_K` has a negative real part.
+fn closed_loop_stable(p: &PlantParams, k: &Tf) -> bool {
+    let g = p.tf();
+    let characteristic: Poly = g.den.mul(&k.den).add(&g.num.mul(&k.num));
+    match characteristic.roots() {
+        Ok(roots) => roots.iter().all(|r| r.re < 0.0),
+        Err(_) => false,
+    }
+}
+
+/// The first frequency where `|sys|` falls through `level_db`, refined by bisection in log
+/// frequency between the dense-grid points that bracket it; `None` if it never does.
+pub fn first_crossing(sys: &Tf, dense: &[f64], level_db: f64) -> Option<f64> {
+    let above = |w: f64| sys.mag_db(w) > level_db;
+    let k = dense.windows(2).position(|pair| above(pair[0]) && !above(pair[1]))?;
+    let (mut lo, mut hi) = (dense[k].ln(), dense[k + 1].ln());
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if above(mid.exp()) { lo = mid } else { hi = mid }
+    }
+    Some((0.5 * (lo + hi)).exp())
+}
+
+/// The template of the plant set at `w`: each plant's (phase deg, gain dB) on the Nichols chart.
+pub fn template(plants: &[PlantParams], w: f64) -> Vec<(f64, f64)> {
+    plants.iter().map(|p| {
+        let (gain, phase) = p.nichols(w);
+        (phase, gain)
+    }).collect()
+}
+
+/// `20 log10 |sys(jw)|` at each frequency.
+pub fn mag_db(sys: &Tf, w: &[f64]) -> Vec<f64> {
+    w.iter().map(|&x| db(sys.freqresp(x).norm())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::{Actuator, Param, grid};
+
+    /// Table 3 of the paper: max/min of |T| dB over 3^5 plants (ke, Ks, Kp, C, d varied).
+    const TABLE3: [(f64, f64); 10] = [
+        (0.0000, 0.0000),
+        (0.0008, 0.0002),
+        (0.0032, 0.0007),
+        (0.0777, 0.0177),
+        (0.2796, 0.0631),
+        (2.2479, 0.5656),
+        (2.7065, 1.3864),
+        (-4.7396, -17.7778),
+        (-8.3369, -21.1456),
+        (-7.1198, -23.9876),
+    ];
+
+    #[test]
+    fn table_3_is_reproduced_with_the_five_main_parameters() {
+        let a = Actuator::paper();
+        let plants = grid(&a, &Param::parse_list("ke,Ks,Kp,C,d").unwrap(), 3).unwrap();
+        let r = analyze(&plants, &a.nominal(), &Design::paper(), &dense_grid(200));
+        for (i, (max, min)) in TABLE3.iter().enumerate() {
+            assert!((r.cl_max_db[i] - max).abs() < 0.01, "max at {}: {}", r.frequencies[i], r.cl_max_db[i]);
+            assert!((r.cl_min_db[i] - min).abs() < 0.01, "min at {}: {}", r.frequencies[i], r.cl_min_db[i]);
+        }
+    }
+
+    #[test]
+    fn template_at_5_rad_s_has_the_papers_extents() {
+        let plants = grid(&Actuator::paper(), &Param::ALL, 3).unwrap();
+        let t = template(&plants, 5.0);
+        let gains = t.iter().map(|p| p.1);
+        let phases = t.iter().map(|p| p.0);
+        let (gmin, gmax) = (gains.clone().fold(f64::MAX, f64::min), gains.fold(f64::MIN, f64::max));
+        let (pmin, pmax) = (phases.clone().fold(f64::MAX, f64::min), phases.fold(f64::MIN, f64::max));
+        // DESIGN.md: 61.37..76.09 dB and -102.25..-97.94 degrees (two decimals).
+        for (got, want) in [(gmin, 61.37), (gmax, 76.09), (pmin, -102.25), (pmax, -97.94)] {
+            assert!((got - want).abs() <= 0.005 + 1e-9, "{got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn crossing_of_an_integrator_is_at_its_gain() {
+        // |k/s| = 1 at w = k; the closed loop k/(s + k) is -3 dB at w = k sqrt(10^0.3 - 1).
+        let l = Tf::new(vec![7.0], vec![1.0, 0.0], "integrator").unwrap();
+        let w = dense_grid(500);
+        assert!((first_crossing(&l, &w, 0.0).unwrap() - 7.0).abs() < 1e-9);
+        let t = l.feedback(&Tf::gain(1.0));
+        let want = 7.0 * (10f64.powf(0.3) - 1.0).sqrt();
+        assert!((first_crossing(&t, &w, -3.0).unwrap() - want).abs() < 1e-9);
+        assert_eq!(first_crossing(&Tf::gain(0.5), &w, 0.0), None);
+    }
+
+    #[test]
+    fn worst_closed_loop_matches_the_transfer_function_sweep() {
+        let a = Actuator::paper();
+        let d = Design::paper();
+        let p = a.nominal();
+        let w = dense_grid(2000);
+        let k: Vec<Complex64> = w.iter().map(|&x| d.controller.freqresp(x)).collect();
+        let dl = DenseLoop { w: w.clone(), k_re: k.iter().map(|z| z.re).collect(), k_im: k.iter().map(|z| z.im).collect() };
+        let (t2, i) = worst_closed_loop(&p, &dl);
+        let t = p.tf().series(&d.controller).feedback(&Tf::gain(1.0));
+        let mags: Vec<f64> = w.iter().map(|&x| t.freqresp(x).norm()).collect();
+        let (j, want) = mags.iter().enumerate().fold((0, 0.0), |acc, (j, &m)| if m > acc.1 { (j, m) } else { acc });
+        assert_eq!(i, j);
+        assert!((t2.sqrt() / want - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_unstable_loop_is_counted() {
+        // Ten times the paper's gain destabilises the nominal loop.
+        let a = Actuator::paper();
+        let mut d = Design::paper();
+        assert!(closed_loop_stable(&a.nominal(), &d.controller));
+        d.controller.num = d.controller.num.scale(10.0);
+        assert!(!closed_loop_stable(&a.nominal(), &d.controller));
+    }
+}
