@@ -98,11 +98,25 @@ impl Extremes {
     }
 }
 
-/// The dense grid in the layout the inner loop wants: frequencies and `K(jw)` as separate arrays.
+/// The dense grid in the layout the inner loop wants: frequencies, `K(jw)` and `|K(jw)|^2` as
+/// separate arrays.
 struct DenseLoop {
     w: Vec<f64>,
     k_re: Vec<f64>,
     k_im: Vec<f64>,
+    k2: Vec<f64>,
+}
+
+impl DenseLoop {
+    fn new(controller: &Tf, dense: &[f64]) -> DenseLoop {
+        let k: Vec<Complex64> = dense.iter().map(|&w| controller.freqresp(w)).collect();
+        DenseLoop {
+            w: dense.to_vec(),
+            k_re: k.iter().map(|k| k.re).collect(),
+            k_im: k.iter().map(|k| k.im).collect(),
+            k2: k.iter().map(|k| k.norm_sqr()).collect(),
+        }
+    }
 }
 
 /// Analyses `design` over `plants`; `nominal` gives the crossover and bandwidth, `dense` the
@@ -112,12 +126,7 @@ pub fn analyze(plants: &[PlantParams], nominal: &PlantParams, design: &Design, d
     let freqs = &specs.frequencies;
     let k_design: Vec<Complex64> = freqs.iter().map(|&w| design.controller.freqresp(w)).collect();
     let f2: Vec<f64> = freqs.iter().map(|&w| design.prefilter.freqresp(w).norm_sqr()).collect();
-    let dense_k: Vec<Complex64> = dense.iter().map(|&w| design.controller.freqresp(w)).collect();
-    let dense_loop = DenseLoop {
-        w: dense.to_vec(),
-        k_re: dense_k.iter().map(|k| k.re).collect(),
-        k_im: dense_k.iter().map(|k| k.im).collect(),
-    };
+    let dense_loop = DenseLoop::new(&design.controller, dense);
 
     let ext = plants
         .par_chunks(256)
@@ -125,8 +134,7 @@ pub fn analyze(plants: &[PlantParams], nominal: &PlantParams, design: &Design, d
             let mut e = Extremes::new(freqs.len());
             for p in chunk {
                 design_frequencies(p, freqs, &k_design, &f2, &mut e);
-                let (t2, i) = worst_closed_loop(p, &dense_loop);
-                if t2 > e.worst_t2 {
+                if let (t2, Some(i)) = worst_closed_loop(p, &dense_loop, e.worst_t2) {
                     e.worst_t2 = t2;
                     e.worst_index = i;
                 }
@@ -182,41 +190,63 @@ fn design_frequencies(p: &PlantParams, freqs: &[f64], k: &[Complex64], f2: &[f64
     }
 }
 
-/// The largest `|T(jw)|^2` of one plant over the dense grid and its index.
+/// `|T(jw)|^2` of one plant at dense point `i`, written for the sweep's inner loop.
 ///
-/// `T = g K / (den + g K)` with `G = g/den`, so no complex division is needed; four frequencies
-/// are processed per iteration so the compiler can keep them in vector registers.
-fn worst_closed_loop(p: &PlantParams, dl: &DenseLoop) -> (f64, usize) {
+/// With `G = g/den(s)` and `den(s) = c4 s^4 + c3 s^3 + c2 s^2 + c1 s + c0`,
+/// `|T|^2 = g^2 |K|^2 / |den(jw) + g K|^2` and `den(jw) = (c4 w^4 - c2 w^2 + c0) + j (c1 w - c3 w^3)`:
+/// a handful of multiply-adds and one division, no complex division and no square root.
+#[derive(Debug, Clone, Copy)]
+struct DenseKernel {
+    g: f64,
+    c: [f64; 5],
+}
+
+impl DenseKernel {
+    fn new(p: &PlantParams) -> DenseKernel {
+        let g = p.tf();
+        let mut c = [0.0; 5];
+        let coeffs = g.den.coeffs();
+        // Ascending order c[0] = c0 ..; a plant with tau = 0 has degree 3 and c[4] stays 0.
+        for (k, &ck) in coeffs.iter().rev().enumerate() {
+            c[k] = ck;
+        }
+        DenseKernel { g: g.num.leading(), c }
+    }
+
+    #[inline(always)]
+    fn t2_over_g2(&self, dl: &DenseLoop, i: usize) -> f64 {
+        let (w, [c0, c1, c2, c3, c4]) = (dl.w[i], self.c);
+        let w2 = w * w;
+        let re = (c4 * w2 - c2) * w2 + c0 + self.g * dl.k_re[i];
+        let im = (c1 - c3 * w2) * w + self.g * dl.k_im[i];
+        dl.k2[i] / (re * re + im * im)
+    }
+}
+
+/// The largest `|T(jw)|^2` of one plant over the dense grid, and its first index when it exceeds
+/// `above` (the index search costs a second pass, so it runs only for a new worst plant).
+fn worst_closed_loop(p: &PlantParams, dl: &DenseLoop, above: f64) -> (f64, Option<usize>) {
     const LANES: usize = 4;
-    let [ke, ks, kp, c, d, ma, ai, ao, ksp, tau] = p.0;
-    let g = ksp * ks * ke * (ai + ao);
-    let a2 = ai * ai + ao * ao;
-    let t2_at = |w: f64, k_re: f64, k_im: f64| -> f64 {
-        // den = (1 + j tau w) [ (Kp + j C w)(ke - ma w^2 + j d w) + j A2 w ]
-        let (mr, mi) = (ke - ma * w * w, d * w);
-        let (fr, fi) = (kp * mr - c * w * mi, kp * mi + c * w * mr + a2 * w);
-        let (dr, di) = (fr - tau * w * fi, fi + tau * w * fr);
-        let (nr, ni) = (g * k_re, g * k_im);
-        let (sr, si) = (dr + nr, di + ni);
-        (nr * nr + ni * ni) / (sr * sr + si * si)
-    };
+    let kernel = DenseKernel::new(p);
+    let g2 = kernel.g * kernel.g;
     let n = dl.w.len();
     let full = n / LANES * LANES;
-    let mut best = [f64::NEG_INFINITY; LANES];
+    let mut best = [0.0f64; LANES];
     for base in (0..full).step_by(LANES) {
-        for lane in 0..LANES {
-            let i = base + lane;
-            best[lane] = best[lane].max(t2_at(dl.w[i], dl.k_re[i], dl.k_im[i]));
+        for (lane, b) in best.iter_mut().enumerate() {
+            let v = kernel.t2_over_g2(dl, base + lane);
+            *b = if v > *b { v } else { *b };
         }
     }
-    let mut worst = best.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut worst = best.iter().copied().fold(0.0, f64::max);
     for i in full..n {
-        worst = worst.max(t2_at(dl.w[i], dl.k_re[i], dl.k_im[i]));
+        worst = worst.max(kernel.t2_over_g2(dl, i));
     }
-    // Only the first index attaining the maximum is wanted; find it in one more (cheap) pass
-    // that stops there.
-    let index = (0..n).find(|&i| t2_at(dl.w[i], dl.k_re[i], dl.k_im[i]) == worst).unwrap_or(0);
-    (worst, index)
+    let worst_t2 = worst * g2;
+    if worst_t2 <= above {
+        return (worst_t2, None);
+    }
+    (worst_t2, (0..n).find(|&i| kernel.t2_over_g2(dl, i) == worst))
 }
 
 /// True when every root of `den_G den_K + num_G num_K` has a negative real part.
@@ -317,13 +347,13 @@ mod tests {
         let d = Design::paper();
         let p = a.nominal();
         let w = dense_grid(2000);
-        let k: Vec<Complex64> = w.iter().map(|&x| d.controller.freqresp(x)).collect();
-        let dl = DenseLoop { w: w.clone(), k_re: k.iter().map(|z| z.re).collect(), k_im: k.iter().map(|z| z.im).collect() };
-        let (t2, i) = worst_closed_loop(&p, &dl);
+        let dl = DenseLoop::new(&d.controller, &w);
+        let (t2, i) = worst_closed_loop(&p, &dl, 0.0);
         let t = p.tf().series(&d.controller).feedback(&Tf::gain(1.0));
         let mags: Vec<f64> = w.iter().map(|&x| t.freqresp(x).norm()).collect();
         let (j, want) = mags.iter().enumerate().fold((0, 0.0), |acc, (j, &m)| if m > acc.1 { (j, m) } else { acc });
-        assert_eq!(i, j);
+        assert_eq!(i, Some(j));
+        assert_eq!(worst_closed_loop(&p, &dl, t2).1, None);
         assert!((t2.sqrt() / want - 1.0).abs() < 1e-12);
     }
 

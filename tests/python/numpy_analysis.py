@@ -4,8 +4,10 @@
 This file shares no code with the Rust workspace. It is written the way a numpy /
 python-control user would write the analysis: transfer functions as coefficient arrays in
 descending powers of s (python-control order), frequency responses evaluated with vectorised
-numpy over the plant grid, processed in chunks of plants so that memory stays well below 2 GB
-even on the full 3^10 = 59049-plant grid with 2000 dense frequencies.
+numpy over the plant grid, processed in chunks of plants (256 by default: 256 x 2000 complex
+values are 8 MB per array, so memory stays far below 2 GB - about 0.3 GB resident for the full
+3^10 = 59049-plant grid with 2000 dense frequencies - and small chunks run faster than large
+ones because the temporaries stay in cache and are not page-faulted in afresh each time).
 
 Definitions (see /work/shared/DESIGN.md and the paper, section IV):
 
@@ -198,9 +200,11 @@ def tf_resp(tf: dict, w) -> np.ndarray:
 def plant_resp(par: np.ndarray, w) -> np.ndarray:
     """G(j w) for plants par (P, 10) and frequencies w (F,): (P, F) complex."""
     ke, Ks, Kp, C, d, ma, Ai, Ao, ksp, tau = (par[:, i : i + 1] for i in range(10))
-    s = 1j * np.asarray(w, dtype=float)[None, :]
-    act = (Kp + C * s) * (ma * s**2 + d * s + ke) + (Ai**2 + Ao**2) * s
-    return ksp / (tau * s + 1.0) * Ks * ke * (Ai + Ao) / act
+    w = np.asarray(w, dtype=float)[None, :]
+    s = 1j * w
+    s2 = -(w * w)  # s^2 on the imaginary axis, real (avoids a slow complex power)
+    act = (Kp + C * s) * (ma * s2 + d * s + ke) + (Ai**2 + Ao**2) * s
+    return (ksp * Ks * ke * (Ai + Ao)) / ((tau * s + 1.0) * act)
 
 
 def plant_polys(par: np.ndarray):
@@ -284,7 +288,7 @@ def _phase_deg(g):
 # --------------------------------------------------------------------------------------------
 # Analysis
 # --------------------------------------------------------------------------------------------
-def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=2048) -> dict:
+def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) -> dict:
     """Robust analysis of `design` (default: the paper's) on the grid of `plant` (default: the
     paper's Table 1) with the parameters in `vary` at `points` values each."""
     n_points = points
