@@ -164,6 +164,11 @@ impl PlantParams {
         Tf { num: Poly::constant(self.gain()), den: valve.mul(&self.actuator_den()) }
     }
 
+    /// `G(s)` as a state-space system (controllable canonical form of [`PlantParams::tf`]).
+    pub fn ss(&self) -> crate::ss::Ss {
+        self.tf().to_ss().expect("G(s) is strictly proper by construction")
+    }
+
     /// `G(jw)` evaluated directly from the parameters: the fast path of the robust analysis.
     #[inline]
     pub fn freqresp(&self, w: f64) -> Complex64 {
@@ -362,11 +367,13 @@ mod tests {
     #[test]
     fn closed_form_response_matches_the_transfer_function() {
         let p = Actuator::paper().nominal();
-        let g = p.tf();
+        let (g, ss) = (p.tf(), p.ss());
         for w in [0.01, 1.0, 5.0, 100.0, 1000.0] {
-            let (a, b) = (p.freqresp(w), g.freqresp(w));
+            let (a, b, c) = (p.freqresp(w), g.freqresp(w), ss.freqresp(w));
             assert!((a - b).norm() < 1e-12 * b.norm(), "w = {w}");
+            assert!((c - b).norm() < 1e-9 * b.norm(), "w = {w}");
         }
+        assert_eq!(ss.order(), 4);
         // DC gain of G is ksp Ks ke (Ai + Ao) / (Kp ke) = ksp Ks (Ai + Ao) / Kp.
         let dc = 0.0012 * 0.375 * (0.00203 + 0.00152) / 2.5e-12;
         assert!((g.dcgain() / dc - 1.0).abs() < 1e-12);
