@@ -98,13 +98,13 @@ impl Extremes {
     }
 }
 
-/// The dense grid in the layout the inner loop wants: frequencies, `K(jw)` and `|K(jw)|^2` as
+/// The dense grid in the layout the inner loop wants: frequencies, `K(jw)` and `1/|K(jw)|^2` as
 /// separate arrays.
 struct DenseLoop {
     w: Vec<f64>,
     k_re: Vec<f64>,
     k_im: Vec<f64>,
-    k2: Vec<f64>,
+    inv_k2: Vec<f64>,
 }
 
 impl DenseLoop {
@@ -114,7 +114,7 @@ impl DenseLoop {
             w: dense.to_vec(),
             k_re: k.iter().map(|k| k.re).collect(),
             k_im: k.iter().map(|k| k.im).collect(),
-            k2: k.iter().map(|k| k.norm_sqr()).collect(),
+            inv_k2: k.iter().map(|k| 1.0 / k.norm_sqr()).collect(),
         }
     }
 }
@@ -132,13 +132,14 @@ pub fn analyze(plants: &[PlantParams], nominal: &PlantParams, design: &Design, d
         .par_chunks(256)
         .map(|chunk| {
             let mut e = Extremes::new(freqs.len());
+            let mut poles = Vec::new();
             for p in chunk {
                 design_frequencies(p, freqs, &k_design, &f2, &mut e);
                 if let (t2, Some(i)) = worst_closed_loop(p, &dense_loop, e.worst_t2) {
                     e.worst_t2 = t2;
                     e.worst_index = i;
                 }
-                e.unstable += usize::from(!closed_loop_stable(p, &design.controller));
+                e.unstable += usize::from(!closed_loop_stable(p, &design.controller, &mut poles));
             }
             e
         })
@@ -193,8 +194,9 @@ fn design_frequencies(p: &PlantParams, freqs: &[f64], k: &[Complex64], f2: &[f64
 /// `|T(jw)|^2` of one plant at dense point `i`, written for the sweep's inner loop.
 ///
 /// With `G = g/den(s)` and `den(s) = c4 s^4 + c3 s^3 + c2 s^2 + c1 s + c0`,
-/// `|T|^2 = g^2 |K|^2 / |den(jw) + g K|^2` and `den(jw) = (c4 w^4 - c2 w^2 + c0) + j (c1 w - c3 w^3)`:
-/// a handful of multiply-adds and one division, no complex division and no square root.
+/// `|T|^2 = g^2 |K|^2 / |den(jw) + g K|^2` and `den(jw) = (c4 w^4 - c2 w^2 + c0) + j (c1 w - c3 w^3)`.
+/// The sweep looks for the smallest `g^2/|T|^2 = |den(jw) + g K|^2 / |K|^2`: a handful of
+/// multiply-adds with `1/|K|^2` precomputed, and no division at all.
 #[derive(Debug, Clone, Copy)]
 struct DenseKernel {
     g: f64,
@@ -213,50 +215,85 @@ impl DenseKernel {
         DenseKernel { g: g.num.leading(), c }
     }
 
+    /// `g^2/|T|^2` at frequency `w` where `K(jw) = k_re + j k_im` and `1/|K|^2 = inv_k2`.
     #[inline(always)]
-    fn t2_over_g2(&self, dl: &DenseLoop, i: usize) -> f64 {
-        let (w, [c0, c1, c2, c3, c4]) = (dl.w[i], self.c);
+    fn g2_over_t2(&self, w: f64, k_re: f64, k_im: f64, inv_k2: f64) -> f64 {
+        let [c0, c1, c2, c3, c4] = self.c;
         let w2 = w * w;
-        let re = (c4 * w2 - c2) * w2 + c0 + self.g * dl.k_re[i];
-        let im = (c1 - c3 * w2) * w + self.g * dl.k_im[i];
-        dl.k2[i] / (re * re + im * im)
+        let re = (c4 * w2 - c2) * w2 + c0 + self.g * k_re;
+        let im = (c1 - c3 * w2) * w + self.g * k_im;
+        (re * re + im * im) * inv_k2
+    }
+
+    fn g2_over_t2_at(&self, dl: &DenseLoop, i: usize) -> f64 {
+        self.g2_over_t2(dl.w[i], dl.k_re[i], dl.k_im[i], dl.inv_k2[i])
     }
 }
 
 /// The largest `|T(jw)|^2` of one plant over the dense grid, and its first index when it exceeds
 /// `above` (the index search costs a second pass, so it runs only for a new worst plant).
 fn worst_closed_loop(p: &PlantParams, dl: &DenseLoop, above: f64) -> (f64, Option<usize>) {
-    const LANES: usize = 4;
     let kernel = DenseKernel::new(p);
-    let g2 = kernel.g * kernel.g;
-    let n = dl.w.len();
-    let full = n / LANES * LANES;
-    let mut best = [0.0f64; LANES];
-    for base in (0..full).step_by(LANES) {
-        for (lane, b) in best.iter_mut().enumerate() {
-            let v = kernel.t2_over_g2(dl, base + lane);
-            *b = if v > *b { v } else { *b };
-        }
-    }
-    let mut worst = best.iter().copied().fold(0.0, f64::max);
-    for i in full..n {
-        worst = worst.max(kernel.t2_over_g2(dl, i));
-    }
-    let worst_t2 = worst * g2;
+    let least = min_g2_over_t2(&kernel, dl);
+    let worst_t2 = kernel.g * kernel.g / least;
     if worst_t2 <= above {
         return (worst_t2, None);
     }
-    (worst_t2, (0..n).find(|&i| kernel.t2_over_g2(dl, i) == worst))
+    (worst_t2, (0..dl.w.len()).find(|&i| kernel.g2_over_t2_at(dl, i) == least))
+}
+
+/// `min_i g^2 / |T(jw_i)|^2`, in AVX2 registers where the processor has them (the same
+/// operations in the same order, so the result is bit-identical to the portable path).
+fn min_g2_over_t2(kernel: &DenseKernel, dl: &DenseLoop) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor supports AVX2, checked on the line above.
+        return unsafe { min_g2_over_t2_avx2(kernel, dl) };
+    }
+    min_g2_over_t2_portable(kernel, dl)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn min_g2_over_t2_avx2(kernel: &DenseKernel, dl: &DenseLoop) -> f64 {
+    min_g2_over_t2_portable(kernel, dl)
+}
+
+/// Four frequencies per iteration in independent lanes so the compiler keeps them in vector
+/// registers; `if v < b` (not `f64::min`) maps to the processor's min instruction.
+#[inline(always)]
+fn min_g2_over_t2_portable(kernel: &DenseKernel, dl: &DenseLoop) -> f64 {
+    const LANES: usize = 4;
+    let (w, w_rest) = dl.w.as_chunks::<LANES>();
+    let (k_re, _) = dl.k_re.as_chunks::<LANES>();
+    let (k_im, _) = dl.k_im.as_chunks::<LANES>();
+    let (inv_k2, _) = dl.inv_k2.as_chunks::<LANES>();
+    let mut best = [f64::INFINITY; LANES];
+    for (((w, kr), ki), ik) in w.iter().zip(k_re).zip(k_im).zip(inv_k2) {
+        for lane in 0..LANES {
+            let v = kernel.g2_over_t2(w[lane], kr[lane], ki[lane], ik[lane]);
+            best[lane] = if v < best[lane] { v } else { best[lane] };
+        }
+    }
+    let tail = dl.w.len() - w_rest.len();
+    let least = best.iter().copied().fold(f64::INFINITY, f64::min);
+    (tail..dl.w.len()).map(|i| kernel.g2_over_t2_at(dl, i)).fold(least, f64::min)
 }
 
 /// True when every root of `den_G den_K + num_G num_K` has a negative real part.
-fn closed_loop_stable(p: &PlantParams, k: &Tf) -> bool {
+///
+/// `roots` carries the closed-loop poles of the previous plant of the sweep: neighbouring plants
+/// have nearby poles, so Newton polishing from them usually replaces the eigenvalue solve.
+fn closed_loop_stable(p: &PlantParams, k: &Tf, roots: &mut Vec<Complex64>) -> bool {
     let g = p.tf();
     let characteristic: Poly = g.den.mul(&k.den).add(&g.num.mul(&k.num));
-    match characteristic.roots() {
-        Ok(roots) => roots.iter().all(|r| r.re < 0.0),
-        Err(_) => false,
+    if !characteristic.polish_roots(roots) {
+        match characteristic.roots() {
+            Ok(r) => *roots = r,
+            Err(_) => return false,
+        }
     }
+    roots.iter().all(|r| r.re < 0.0)
 }
 
 /// The first frequency where `|sys|` falls through `level_db`, refined by bisection in log
@@ -362,8 +399,29 @@ mod tests {
         // Ten times the paper's gain destabilises the nominal loop.
         let a = Actuator::paper();
         let mut d = Design::paper();
-        assert!(closed_loop_stable(&a.nominal(), &d.controller));
+        assert!(closed_loop_stable(&a.nominal(), &d.controller, &mut Vec::new()));
         d.controller.num = d.controller.num.scale(10.0);
-        assert!(!closed_loop_stable(&a.nominal(), &d.controller));
+        assert!(!closed_loop_stable(&a.nominal(), &d.controller, &mut Vec::new()));
+    }
+
+    #[test]
+    fn warm_started_poles_equal_the_eigenvalue_poles_over_the_grid() {
+        let k = Design::paper().controller;
+        let mut warm = Vec::new();
+        let (mut polished, mut worst) = (0, 0.0f64);
+        for p in grid(&Actuator::paper(), &Param::ALL, 3).unwrap().iter().step_by(7) {
+            let g = p.tf();
+            let ch = g.den.mul(&k.den).add(&g.num.mul(&k.num));
+            let cold = ch.roots().unwrap();
+            polished += usize::from(ch.polish_roots(&mut warm.clone()));
+            closed_loop_stable(p, &k, &mut warm);
+            // Every eigenvalue pole has a polished pole next to it (the polished ones are distinct).
+            for a in &cold {
+                let nearest = warm.iter().map(|b| (a - b).norm()).fold(f64::INFINITY, f64::min);
+                worst = worst.max(nearest / a.norm());
+            }
+        }
+        assert!(worst < 1e-9, "worst relative pole difference {worst}");
+        assert!(polished > 0, "the warm start was never used");
     }
 }

@@ -43,6 +43,8 @@ pub mod actuator;
 pub mod analysis;
 pub mod design;
 pub mod error;
+pub mod nonlinear;
+pub mod ode;
 pub mod poly;
 pub mod specs;
 pub mod ss;

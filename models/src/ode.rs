@@ -56,9 +56,9 @@ pub struct Rk45Options {
     pub rtol: f64,
     /// Absolute tolerance per component, in the component's unit; its length is the dimension.
     pub atol: Vec<f64>,
-    /// Largest step [s]; `f64::INFINITY` for no limit.
+    /// Largest step (s); `f64::INFINITY` for no limit.
     pub h_max: f64,
-    /// Smallest step [s]: needing a smaller one is an error, not an endless loop.
+    /// Smallest step (s): needing a smaller one is an error, not an endless loop.
     pub h_min: f64,
     /// Most step attempts (accepted plus rejected) in one call of [`Rk45::integrate`].
     pub max_steps: usize,
@@ -87,7 +87,7 @@ impl Rk45Options {
             }
         }
         positive("h_min", self.h_min, f64::MIN_POSITIVE, "greater than 0")?;
-        if !(self.h_max >= self.h_min) {
+        if self.h_max.is_nan() || self.h_max < self.h_min {
             return Err(NonlinearError::OutOfRange {
                 field: "h_max".into(),
                 value: self.h_max,
@@ -252,7 +252,7 @@ impl Rk45 {
             stats.rhs_evals += 6;
             if err <= 1.0 {
                 stats.accepted += 1;
-                *t = if last { t1 } else { *t + h };
+                *t = if last { t1 } else { (*t + h).min(t1) };
                 x.copy_from_slice(&self.x_new);
                 self.k.swap(0, 6);
                 if sys.project(x) {
@@ -273,8 +273,9 @@ impl Rk45 {
             let factor = if err.is_finite() { (SAFETY * err.powf(-0.2)).max(MIN_FACTOR) } else { MIN_FACTOR };
             self.h = h * factor;
             if self.h < self.opts.h_min || *t + self.h == *t {
+                let h = std::mem::take(&mut self.h); // the next call picks a fresh step
                 return Err(if err.is_finite() {
-                    NonlinearError::StepTooSmall { t: *t, h: self.h, h_min: self.opts.h_min }
+                    NonlinearError::StepTooSmall { t: *t, h, h_min: self.opts.h_min }
                 } else {
                     NonlinearError::NonFiniteRhs { t: *t, index: self.first_non_finite() }
                 });
@@ -295,12 +296,14 @@ impl Rk45 {
             }
             sys.rhs(t + C[s] * h, out, &mut rest[0]);
         }
-        let mut sum = 0.0;
-        for i in 0..x.len() {
-            let e: f64 = h * (0..7).map(|j| E[j] * self.k[j][i]).sum::<f64>();
-            let scale = self.opts.atol[i] + self.opts.rtol * x[i].abs().max(self.x_new[i].abs());
-            sum += (e / scale).powi(2);
-        }
+        let (k, rtol) = (&self.k, self.opts.rtol);
+        let components = x.iter().zip(&self.x_new).zip(&self.opts.atol).enumerate();
+        let sum: f64 = components
+            .map(|(i, ((x, x_new), atol))| {
+                let e = h * k.iter().zip(&E).map(|(k, e)| e * k[i]).sum::<f64>();
+                (e / (atol + rtol * x.abs().max(x_new.abs()))).powi(2)
+            })
+            .sum();
         (sum / x.len() as f64).sqrt()
     }
 
@@ -323,17 +326,271 @@ impl Rk45 {
         let d1 = rms(&self.k[0], x, atol, rtol);
         let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
         let h0 = h0.min(span).min(self.opts.h_max);
-        for i in 0..x.len() {
-            self.stage[i] = x[i] + h0 * self.k[0][i];
+        for ((stage, x), f0) in self.stage.iter_mut().zip(x).zip(&self.k[0]) {
+            *stage = x + h0 * f0;
         }
         sys.rhs(t0 + h0, &self.stage, &mut self.k[1]);
-        for i in 0..x.len() {
-            self.x_new[i] = self.k[1][i] - self.k[0][i];
+        // x_new is free here: it holds the change of f over the probe.
+        for ((df, f1), f0) in self.x_new.iter_mut().zip(&self.k[1]).zip(&self.k[0]) {
+            *df = f1 - f0;
         }
         let d2 = rms(&self.x_new, x, &self.opts.atol, rtol) / h0;
         let d = d1.max(d2);
         let h1 = if d <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d).powf(0.2) };
         // A NaN from the probe leaves h1 NaN; min() then ignores it and the step control takes over.
         (100.0 * h0).min(h1).min(self.opts.h_max).max(self.opts.h_min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `x' = lambda x`.
+    struct Linear(f64);
+    impl OdeSystem for Linear {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = self.0 * x[0];
+        }
+    }
+
+    /// `x'' = -w^2 x` as `[x, x']`.
+    struct Oscillator(f64);
+    impl OdeSystem for Oscillator {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = x[1];
+            dx[1] = -self.0 * self.0 * x[0];
+        }
+    }
+
+    /// The logistic equation `x' = r x (1 - x/K)`.
+    struct Logistic {
+        r: f64,
+        k: f64,
+    }
+    impl OdeSystem for Logistic {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = self.r * x[0] * (1.0 - x[0] / self.k);
+        }
+    }
+
+    fn rk(rtol: f64, atol: f64, dim: usize) -> Rk45 {
+        Rk45::new(Rk45Options::new(rtol, vec![atol; dim])).unwrap()
+    }
+
+    #[test]
+    fn exponential_decay_matches_exp() {
+        let mut x = [1.0];
+        let stats = rk(1e-10, 1e-14, 1).integrate(&Linear(-1.0), 0.0, 5.0, &mut x).unwrap();
+        let want = (-5.0f64).exp();
+        assert!((x[0] / want - 1.0).abs() < 1e-9, "{} vs {want}", x[0]);
+        assert!(stats.accepted > 10 && stats.rejected < stats.accepted, "{stats:?}");
+    }
+
+    #[test]
+    fn harmonic_oscillator_keeps_phase_and_energy_over_ten_periods() {
+        let w = 2.0;
+        let t_end = 10.0 * 2.0 * std::f64::consts::PI / w;
+        let mut x = [1.0, 0.0];
+        rk(1e-10, 1e-12, 2).integrate(&Oscillator(w), 0.0, t_end, &mut x).unwrap();
+        // x = cos(w t), x' = -w sin(w t); after whole periods back at [1, 0].
+        assert!((x[0] - 1.0).abs() < 1e-8 && x[1].abs() < 1e-8, "{x:?}");
+        let energy = x[1] * x[1] + w * w * x[0] * x[0];
+        assert!((energy / (w * w) - 1.0).abs() < 1e-8, "energy {energy}");
+    }
+
+    #[test]
+    fn logistic_growth_matches_the_closed_form() {
+        let (r, k, x0) = (3.0, 10.0, 0.1);
+        let sys = Logistic { r, k };
+        let mut integrator = rk(1e-10, 1e-12, 1);
+        let mut x = [x0];
+        // In pieces, so the remembered step and the clipping are exercised too.
+        for i in 0..40 {
+            let (t0, t1) = (0.1 * i as f64, 0.1 * (i + 1) as f64);
+            integrator.integrate(&sys, t0, t1, &mut x).unwrap();
+            let want = k / (1.0 + (k / x0 - 1.0) * (-r * t1).exp());
+            assert!((x[0] / want - 1.0).abs() < 1e-8, "t = {t1}: {} vs {want}", x[0]);
+        }
+    }
+
+    /// Global error at t = 2 of the oscillator with tolerance `tol`.
+    fn oscillator_error(tol: f64) -> f64 {
+        let mut x = [1.0, 0.0];
+        rk(tol, tol, 2).integrate(&Oscillator(3.0), 0.0, 2.0, &mut x).unwrap();
+        ((x[0] - 6f64.cos()).powi(2) + (x[1] + 3.0 * 6f64.sin()).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn global_error_falls_with_the_tolerance() {
+        let tols = [1e-4, 1e-6, 1e-8, 1e-10];
+        let errors: Vec<f64> = tols.iter().map(|&t| oscillator_error(t)).collect();
+        for (pair, tol) in errors.windows(2).zip(&tols[1..]) {
+            // 100 times tighter should give at least 20 times less error.
+            assert!(pair[1] < pair[0] / 20.0, "errors {errors:?}");
+            assert!(pair[1] < 1e3 * tol, "errors {errors:?}");
+        }
+    }
+
+    #[test]
+    fn fixed_steps_converge_at_fifth_order() {
+        // Loose tolerances accept every step, so h_max fixes the step; halving it must cut the
+        // global error by about 2^5 = 32.
+        let error = |h: f64| {
+            let mut opts = Rk45Options::new(1.0, vec![1e3; 2]);
+            opts.h_max = h;
+            let mut integrator = Rk45::new(opts).unwrap();
+            let mut x = [1.0, 0.0];
+            integrator.integrate(&Oscillator(1.0), 0.0, 4.0, &mut x).unwrap();
+            ((x[0] - 4f64.cos()).powi(2) + (x[1] + 4f64.sin()).powi(2)).sqrt()
+        };
+        let (e1, e2) = (error(0.1), error(0.05));
+        let ratio = e1 / e2;
+        assert!((26.0..40.0).contains(&ratio), "{e1} / {e2} = {ratio}");
+    }
+
+    #[test]
+    fn the_step_size_is_remembered_across_calls() {
+        let sys = Oscillator(1.0);
+        let mut integrator = rk(1e-6, 1e-9, 2);
+        let mut x = [1.0, 0.0];
+        integrator.integrate(&sys, 0.0, 1.0, &mut x).unwrap();
+        let h = integrator.next_step().unwrap();
+        assert!(h > 1e-3, "h = {h}");
+        // 1 ms calls, shorter than the step: one derivative at the start plus one step each.
+        for i in 0..1000 {
+            let t0 = 1.0 + i as f64 * 1e-3;
+            let stats = integrator.integrate(&sys, t0, t0 + 1e-3, &mut x).unwrap();
+            assert_eq!((stats.accepted, stats.rejected, stats.rhs_evals), (1, 0, 7), "call {i}");
+        }
+        assert!(integrator.next_step().unwrap() >= h);
+        assert!((x[0] - 2f64.cos()).abs() < 1e-6, "{x:?}");
+    }
+
+    #[test]
+    fn the_end_time_is_hit_exactly_and_an_empty_interval_is_free() {
+        let mut integrator = rk(1e-8, 1e-10, 1);
+        let mut x = [1.0];
+        let stats = integrator.integrate(&Linear(-2.0), 0.0, 0.0, &mut x).unwrap();
+        assert_eq!((x[0], stats), (1.0, Stats::default()));
+        integrator.integrate(&Linear(-2.0), 0.3, 1.7, &mut x).unwrap();
+        assert!((x[0] - (-2.8f64).exp()).abs() < 1e-8);
+    }
+
+    /// A right-hand side that turns NaN after `t = 0.5`.
+    struct Breaks;
+    impl OdeSystem for Breaks {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = if t > 0.5 { f64::NAN } else { -x[0] };
+        }
+    }
+
+    #[test]
+    fn a_nan_from_the_rhs_is_an_error_not_a_hang() {
+        let mut x = [1.0];
+        let err = rk(1e-8, 1e-10, 1).integrate(&Breaks, 0.0, 1.0, &mut x).unwrap_err();
+        match err {
+            NonlinearError::NonFiniteRhs { t, index: 0 } => assert!((t - 0.5).abs() < 1e-6, "t = {t}"),
+            other => panic!("{other}"),
+        }
+        // x is the last accepted state, just before the break.
+        assert!((x[0] - (-0.5f64).exp()).abs() < 1e-6);
+        let mut x = [1.0];
+        let err = rk(1e-8, 1e-10, 1).integrate(&Breaks, 0.6, 1.0, &mut x).unwrap_err();
+        assert_eq!(err, NonlinearError::NonFiniteRhs { t: 0.6, index: 0 });
+    }
+
+    /// `x' = -sign(x)`: reaches 0 at t = 1, then chatters about it.
+    struct Chatter;
+    impl OdeSystem for Chatter {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            dx[0] = if x[0] > 0.0 { -1.0 } else { 1.0 };
+        }
+    }
+
+    #[test]
+    fn an_unresolvable_discontinuity_stops_at_h_min() {
+        let mut opts = Rk45Options::new(1e-9, vec![1e-12]);
+        opts.h_min = 1e-9;
+        let mut integrator = Rk45::new(opts).unwrap();
+        let mut x = [1.0];
+        let err = integrator.integrate(&Chatter, 0.0, 2.0, &mut x).unwrap_err();
+        match err {
+            NonlinearError::StepTooSmall { t, h, h_min } => {
+                assert!((t - 1.0).abs() < 1e-6 && h < h_min, "t = {t}, h = {h}");
+            }
+            other => panic!("{other}"),
+        }
+        assert_eq!(integrator.next_step(), None);
+    }
+
+    #[test]
+    fn too_many_steps_is_an_error() {
+        let mut opts = Rk45Options::new(1e-10, vec![1e-12; 2]);
+        opts.max_steps = 10;
+        let mut x = [1.0, 0.0];
+        let err = Rk45::new(opts).unwrap().integrate(&Oscillator(100.0), 0.0, 10.0, &mut x).unwrap_err();
+        assert!(matches!(err, NonlinearError::TooManySteps { steps: 10, .. }), "{err}");
+    }
+
+    /// `x' = 1` with `x` clamped at 0.5.
+    struct Capped;
+    impl OdeSystem for Capped {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, _x: &[f64], dx: &mut [f64]) {
+            dx[0] = 1.0;
+        }
+        fn project(&self, x: &mut [f64]) -> bool {
+            let before = x[0];
+            x[0] = x[0].min(0.5);
+            x[0] != before
+        }
+    }
+
+    #[test]
+    fn projection_is_applied_after_each_step() {
+        let mut x = [0.0];
+        rk(1e-8, 1e-10, 1).integrate(&Capped, 0.0, 2.0, &mut x).unwrap();
+        assert_eq!(x[0], 0.5);
+    }
+
+    #[test]
+    fn bad_settings_and_calls_are_rejected_naming_the_field() {
+        let bad = |rtol: f64, atol: Vec<f64>| Rk45::new(Rk45Options::new(rtol, atol)).unwrap_err();
+        assert!(matches!(bad(0.0, vec![1.0]), NonlinearError::OutOfRange { ref field, .. } if field == "rtol"));
+        assert!(matches!(bad(f64::NAN, vec![1.0]), NonlinearError::NotFinite { ref field, .. } if field == "rtol"));
+        assert!(
+            matches!(bad(1e-6, vec![1.0, -1.0]), NonlinearError::OutOfRange { ref field, .. } if field == "atol[1]")
+        );
+        assert!(matches!(bad(1e-6, vec![]), NonlinearError::WrongLength { .. }));
+        let mut opts = Rk45Options::new(1e-6, vec![1.0]);
+        opts.h_max = 0.0;
+        assert!(Rk45::new(opts).unwrap_err().to_string().contains("`h_max`"));
+
+        let mut integrator = rk(1e-6, 1e-9, 1);
+        let mut x = [1.0];
+        let err = integrator.integrate(&Linear(-1.0), 1.0, 0.0, &mut x).unwrap_err();
+        assert_eq!(err, NonlinearError::BadInterval { t0: 1.0, t1: 0.0 });
+        let err = integrator.integrate(&Oscillator(1.0), 0.0, 1.0, &mut [1.0, 0.0]).unwrap_err();
+        assert!(matches!(err, NonlinearError::WrongLength { expected: 1, found: 2, .. }), "{err}");
+        let err = integrator.integrate(&Linear(-1.0), 0.0, 1.0, &mut [f64::INFINITY]).unwrap_err();
+        assert!(matches!(err, NonlinearError::NotFinite { ref field, .. } if field == "x[0]"), "{err}");
     }
 }

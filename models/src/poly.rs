@@ -122,6 +122,44 @@ impl Poly {
         Ok(companion.complex_eigenvalues().iter().copied().collect())
     }
 
+    /// Refines approximate roots in place by the Aberth-Ehrlich iteration (Newton's method on
+    /// each root, repelled from the others so that no two guesses settle on one root): the warm
+    /// start for a family of nearby polynomials such as a plant grid, far cheaper than an
+    /// eigenvalue solve.
+    ///
+    /// Returns true only when it has found `degree` distinct roots, each to a relative step
+    /// below 1e-10: then they are all the roots. Anything else (a wrong number of guesses, no
+    /// convergence in 30 sweeps, two roots closer than 1e-6 of their size) returns false, and
+    /// the caller falls back to [`Poly::roots`].
+    pub fn polish_roots(&self, z: &mut [Complex64]) -> bool {
+        let n = self.degree();
+        if z.len() != n || n == 0 {
+            return false;
+        }
+        for _ in 0..30 {
+            let mut converged = true;
+            for k in 0..n {
+                let (mut p, mut dp) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+                for &c in &self.coeffs {
+                    dp = dp * z[k] + p;
+                    p = p * z[k] + c;
+                }
+                let newton = p / dp;
+                let repulsion: Complex64 = (0..n).filter(|&j| j != k).map(|j| (z[k] - z[j]).inv()).sum();
+                let step = newton / (1.0 - newton * repulsion);
+                if !step.is_finite() {
+                    return false;
+                }
+                z[k] -= step;
+                converged &= step.norm() <= 1e-10 * z[k].norm();
+            }
+            if converged {
+                return (0..n).all(|i| (i + 1..n).all(|j| (z[i] - z[j]).norm() > 1e-6 * z[i].norm()));
+            }
+        }
+        false
+    }
+
     /// Fails with [`LtiError::NotFinite`] if a coefficient is NaN or infinite; `what` names the
     /// polynomial in the message.
     pub fn check_finite(&self, what: &str) -> Result<(), LtiError> {
@@ -182,6 +220,26 @@ mod tests {
         for root in z {
             assert!((root.re + 1.0).abs() < 1e-12 && (root.im.abs() - 2.0).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn polishing_finds_every_root_from_nearby_guesses_or_refuses() {
+        // (s + 1)(s + 2)(s^2 + 2 s + 5) = s^4 + 5 s^3 + 13 s^2 + 19 s + 10.
+        let p = Poly::new(vec![1.0, 5.0, 13.0, 19.0, 10.0]);
+        let c = |re, im| Complex64::new(re, im);
+        let mut z = [c(-1.1, 0.0), c(-1.9, 0.05), c(-0.9, 2.1), c(-0.9, -2.1)];
+        assert!(p.polish_roots(&mut z));
+        for (got, want) in z.iter().zip([c(-1.0, 0.0), c(-2.0, 0.0), c(-1.0, 2.0), c(-1.0, -2.0)]) {
+            assert!((got - want).norm() < 1e-12, "{got} vs {want}");
+        }
+        // Two guesses near one root: the repulsion drives one of them to the root it was missing.
+        let mut twice = [c(-1.01, 0.0), c(-0.99, 0.0), c(-0.9, 2.1), c(-0.9, -2.1)];
+        assert!(p.polish_roots(&mut twice));
+        assert!(twice.iter().any(|z| (z - c(-2.0, 0.0)).norm() < 1e-9), "{twice:?}");
+        // A double root cannot be told apart within the distinctness margin: refused.
+        let double = Poly::new(vec![1.0, 2.0, 1.0]);
+        assert!(!double.polish_roots(&mut [c(-1.1, 0.0), c(-0.9, 0.0)]));
+        assert!(!p.polish_roots(&mut [c(-1.0, 0.0)]));
     }
 
     #[test]
