@@ -51,10 +51,8 @@ fn rad_s(w: Option<f64>) -> String {
 
 /// The readable form of the analysis.
 fn table(r: &Analysis) -> String {
-    let mut out = format!(
-        "Robust analysis over {} plants, {} dense frequencies (0.01..1000 rad/s)\n\n",
-        r.plants, r.dense
-    );
+    let mut out =
+        format!("Robust analysis over {} plants, {} dense frequencies (0.01..1000 rad/s)\n\n", r.plants, r.dense);
     out += "  w rad/s |  |T| max   |T| min   spread  allowed | |FT| max  |FT| min    |Bu|      |Bl|\n";
     out += "----------+-------------------------------------+---------------------------------------\n";
     for i in 0..r.frequencies.len() {

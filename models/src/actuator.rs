@@ -38,18 +38,8 @@ enum Sign {
 }
 
 impl Param {
-    pub const ALL: [Param; 10] = [
-        Param::Ke,
-        Param::Ks,
-        Param::Kp,
-        Param::C,
-        Param::D,
-        Param::Ma,
-        Param::Ai,
-        Param::Ao,
-        Param::Ksp,
-        Param::Tau,
-    ];
+    pub const ALL: [Param; 10] =
+        [Param::Ke, Param::Ks, Param::Kp, Param::C, Param::D, Param::Ma, Param::Ai, Param::Ao, Param::Ksp, Param::Tau];
 
     /// Position in a [`PlantParams`] array.
     pub fn index(self) -> usize {
@@ -90,10 +80,10 @@ impl Param {
 
     /// Looks a parameter up by its exact name.
     pub fn from_name(name: &str) -> Result<Param, PlantError> {
-        Param::ALL.into_iter().find(|p| p.name() == name).ok_or_else(|| PlantError::UnknownVaried {
-            name: name.to_string(),
-            allowed: Param::names(),
-        })
+        Param::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| PlantError::UnknownVaried { name: name.to_string(), allowed: Param::names() })
     }
 
     /// The names of all parameters, comma separated, for error messages.
@@ -123,7 +113,7 @@ impl Range {
         if n == 1 {
             return vec![self.nominal];
         }
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             return (0..n).map(|i| self.min + (self.max - self.min) * i as f64 / (n - 1) as f64).collect();
         }
         let half = (n - 1) / 2;
@@ -228,10 +218,8 @@ impl Actuator {
 
     /// Reads a plant file; see [`Actuator::from_toml_str`] for the format.
     pub fn from_file(path: &Path) -> Result<Actuator, PlantError> {
-        let text = std::fs::read_to_string(path).map_err(|e| PlantError::Io {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| PlantError::Io { path: path.display().to_string(), message: e.to_string() })?;
         Actuator::from_toml_str(&text)
     }
 
@@ -248,9 +236,9 @@ impl Actuator {
     /// the parameter's SI unit, `min > max`, a nominal outside `[min, max]` and unphysical values
     /// (a mass that is not positive) are errors naming the parameter and field.
     pub fn from_toml_str(text: &str) -> Result<Actuator, PlantError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| PlantError::Syntax {
-            message: e.to_string().trim().to_string(),
-        })?;
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| PlantError::Syntax { message: e.to_string().trim().to_string() })?;
         if let Some(name) = table.keys().find(|k| Param::from_name(k).is_err()) {
             return Err(PlantError::UnknownParameter { name: name.clone(), allowed: Param::names() });
         }
@@ -421,10 +409,7 @@ mod tests {
                 paper_with("ma", "nominal = 2e1", "nominal = 2e1\nmass = 3"),
                 PlantError::UnknownKey { param: "ma".into(), key: "mass".into() },
             ),
-            (
-                paper_with("d", "min = 6e2\n", ""),
-                PlantError::MissingField { param: "d".into(), field: "min".into() },
-            ),
+            (paper_with("d", "min = 6e2\n", ""), PlantError::MissingField { param: "d".into(), field: "min".into() }),
             (
                 paper_with("ke", "min = 5e4", "min = 2e5"),
                 PlantError::MinAboveMax { param: "ke".into(), min: 2e5, max: 1e5 },

@@ -311,10 +311,13 @@ pub fn first_crossing(sys: &Tf, dense: &[f64], level_db: f64) -> Option<f64> {
 
 /// The template of the plant set at `w`: each plant's (phase deg, gain dB) on the Nichols chart.
 pub fn template(plants: &[PlantParams], w: f64) -> Vec<(f64, f64)> {
-    plants.iter().map(|p| {
-        let (gain, phase) = p.nichols(w);
-        (phase, gain)
-    }).collect()
+    plants
+        .iter()
+        .map(|p| {
+            let (gain, phase) = p.nichols(w);
+            (phase, gain)
+        })
+        .collect()
 }
 
 /// `20 log10 |sys(jw)|` at each frequency.

@@ -120,7 +120,9 @@ fn unit_dc_pair(z: Complex64) -> crate::poly::Poly {
 
 fn check_specs(specs: &Specs) -> Result<(), DesignError> {
     if specs.frequencies.is_empty() {
-        return Err(DesignError::Format { message: "`specs.frequencies` is empty; give at least one frequency".into() });
+        return Err(DesignError::Format {
+            message: "`specs.frequencies` is empty; give at least one frequency".into(),
+        });
     }
     for (i, &w) in specs.frequencies.iter().enumerate() {
         let ascending = i == 0 || w > specs.frequencies[i - 1];

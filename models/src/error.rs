@@ -1,4 +1,5 @@
-//! One error enum per domain: LTI algebra, plant files, design files, the nonlinear model.
+//! One error enum per domain: LTI algebra, plant files, design files, the nonlinear model and
+//! its integrator.
 //! Each variant names the thing that went wrong and carries the values that did.
 
 use thiserror::Error;
@@ -88,4 +89,46 @@ pub enum DesignError {
     /// A spec value is out of its allowed range.
     #[error("design file: `{field}` is {value}; it must be {allowed}")]
     BadSpec { field: String, value: f64, allowed: String },
+}
+
+/// Errors of the nonlinear actuator and of its integrator ([`crate::ode`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum NonlinearError {
+    /// A parameter, setting, input or state component is NaN or infinite.
+    #[error("`{field}` is {value}; give a finite number")]
+    NotFinite { field: String, value: f64 },
+    /// A parameter, setting, input or state component is outside what the physics or the
+    /// numerics allow.
+    #[error("`{field}` is {value}; it must be {allowed}")]
+    OutOfRange { field: String, value: f64, allowed: String },
+    /// A vector has the wrong number of components.
+    #[error("{field} has {found} components; it must have {expected}")]
+    WrongLength { field: String, expected: usize, found: usize },
+    /// An integration interval that is not finite or runs backwards.
+    #[error("cannot integrate from t0 = {t0} s to t1 = {t1} s; give finite times with t1 >= t0")]
+    BadInterval { t0: f64, t1: f64 },
+    /// The right-hand side returned NaN or infinity, at the start or at every step size tried.
+    #[error(
+        "the right-hand side is not finite in component {index} at t = {t} s, even for the smallest \
+         step; check the model's parameters and state there"
+    )]
+    NonFiniteRhs { t: f64, index: usize },
+    /// The error control needed a step below `h_min`.
+    #[error(
+        "the step size fell to {h} s at t = {t} s, below h_min = {h_min} s: the system is too stiff or \
+         discontinuous there for an explicit method; loosen rtol/atol or lower h_min"
+    )]
+    StepTooSmall { t: f64, h: f64, h_min: f64 },
+    /// One call needed more step attempts than allowed.
+    #[error(
+        "gave up at t = {t} s after {steps} step attempts on the way to t = {t_end} s; raise max_steps \
+         or integrate over a shorter interval"
+    )]
+    TooManySteps { t: f64, t_end: f64, steps: usize },
+    /// The piston left the stroke over which both chambers keep at least 1% of `V0`.
+    #[error(
+        "the piston reached x = {x} m, outside the modelled stroke [{x_min}, {x_max}] m where both \
+         chambers keep 1% of their volume V0 = C beta; lower the voltage, or raise ke or beta"
+    )]
+    OutOfStroke { x: f64, x_min: f64, x_max: f64 },
 }

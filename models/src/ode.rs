@@ -30,7 +30,7 @@
 //! assert!((x[0] - (-2.0f64).exp()).abs() < 1e-9);
 //! ```
 
-use crate::nonlinear::NonlinearError;
+use crate::error::NonlinearError;
 
 /// A system of ordinary differential equations `x' = f(t, x)`.
 pub trait OdeSystem {

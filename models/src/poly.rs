@@ -69,9 +69,7 @@ impl Poly {
 
     /// Evaluates at a complex point by Horner's rule.
     pub fn eval(&self, s: Complex64) -> Complex64 {
-        self.coeffs
-            .iter()
-            .fold(Complex64::new(0.0, 0.0), |acc, &c| acc * s + c)
+        self.coeffs.iter().fold(Complex64::new(0.0, 0.0), |acc, &c| acc * s + c)
     }
 
     /// Evaluates at a real point.
@@ -164,11 +162,7 @@ impl Poly {
     /// polynomial in the message.
     pub fn check_finite(&self, what: &str) -> Result<(), LtiError> {
         match self.coeffs.iter().position(|c| !c.is_finite()) {
-            Some(index) => Err(LtiError::NotFinite {
-                what: what.to_string(),
-                index,
-                value: self.coeffs[index],
-            }),
+            Some(index) => Err(LtiError::NotFinite { what: what.to_string(), index, value: self.coeffs[index] }),
             None => Ok(()),
         }
     }
@@ -205,12 +199,7 @@ mod tests {
     #[test]
     fn roots_of_known_polynomials() {
         // s^3 + 6 s^2 + 11 s + 6 = (s + 1)(s + 2)(s + 3).
-        let mut r: Vec<f64> = Poly::new(vec![1.0, 6.0, 11.0, 6.0])
-            .roots()
-            .unwrap()
-            .iter()
-            .map(|z| z.re)
-            .collect();
+        let mut r: Vec<f64> = Poly::new(vec![1.0, 6.0, 11.0, 6.0]).roots().unwrap().iter().map(|z| z.re).collect();
         r.sort_by(|a, b| a.partial_cmp(b).unwrap());
         for (got, want) in r.iter().zip([-3.0, -2.0, -1.0]) {
             assert!((got - want).abs() < 1e-12, "{got} vs {want}");

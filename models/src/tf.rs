@@ -87,18 +87,12 @@ impl Tf {
 
     /// `self + other` (the two blocks in parallel).
     pub fn parallel(&self, other: &Tf) -> Tf {
-        Tf {
-            num: self.num.mul(&other.den).add(&other.num.mul(&self.den)),
-            den: self.den.mul(&other.den),
-        }
+        Tf { num: self.num.mul(&other.den).add(&other.num.mul(&self.den)), den: self.den.mul(&other.den) }
     }
 
     /// Negative feedback of `self` with `other` in the return path: `G / (1 + G H)`.
     pub fn feedback(&self, other: &Tf) -> Tf {
-        Tf {
-            num: self.num.mul(&other.den),
-            den: self.den.mul(&other.den).add(&self.num.mul(&other.num)),
-        }
+        Tf { num: self.num.mul(&other.den), den: self.den.mul(&other.den).add(&self.num.mul(&other.num)) }
     }
 
     pub fn poles(&self) -> Result<Vec<Complex64>, LtiError> {

@@ -11,8 +11,7 @@ const TABLE2_LOWER: [f64; 10] =
 
 /// Table 3 of the paper: closed-loop max and min gain (dB) over 3^5 plants, no prefilter.
 const TABLE3_MAX: [f64; 10] = [0.0, 0.0008, 0.0032, 0.0777, 0.2796, 2.2479, 2.7065, -4.7396, -8.3369, -7.1198];
-const TABLE3_MIN: [f64; 10] =
-    [0.0, 0.0002, 0.0007, 0.0177, 0.0631, 0.5656, 1.3864, -17.7778, -21.1456, -23.9876];
+const TABLE3_MIN: [f64; 10] = [0.0, 0.0002, 0.0007, 0.0177, 0.0631, 0.5656, 1.3864, -17.7778, -21.1456, -23.9876];
 
 fn assert_close(got: &[f64], want: &[f64], tol: f64, what: &str) {
     assert_eq!(got.len(), want.len(), "{what}");
