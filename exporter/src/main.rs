@@ -3,7 +3,11 @@
 //! Every file or flag error ends with exit status 2 and one message naming the field.
 
 mod analyze;
+mod fmu;
+mod fmudoc;
 mod inputs;
+mod modeldesc;
+mod step;
 
 use std::process::ExitCode;
 
@@ -20,12 +24,25 @@ struct Cli {
 enum Command {
     /// Robust analysis of a controller K and prefilter F over a plant set.
     Analyze(analyze::Args),
+    /// Write parts of a design for other tools.
+    #[command(subcommand)]
+    Export(Export),
+    /// Closed-loop step response F(s)T(s) of the nominal plant (the reference for co-simulation).
+    Step(step::Args),
+}
+
+#[derive(Subcommand)]
+enum Export {
+    /// ActuatorLinear.fmu, ActuatorNonlinear.fmu, QftController.fmu (FMI 2.0 co-simulation).
+    Fmu(fmu::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Analyze(args) => analyze::run(&args),
+        Command::Analyze(args) => analyze::run(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Fmu(args)) => fmu::run(&args).map_err(|e| e.to_string()),
+        Command::Step(args) => step::run(&args).map_err(|e| e.to_string()),
     };
     match result {
         Ok(code) => code,

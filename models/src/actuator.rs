@@ -78,6 +78,20 @@ impl Param {
         }
     }
 
+    /// Checks that `value` is finite and physical for this parameter (`field` names it in the
+    /// error: a plant-file field, or the FMU variable itself).
+    pub fn check(self, field: &str, value: f64) -> Result<f64, PlantError> {
+        if !value.is_finite() {
+            return Err(PlantError::NotFinite { param: self.name().into(), field: field.into(), value });
+        }
+        let allowed = match self.sign() {
+            Sign::Positive if value <= 0.0 => "greater than 0",
+            Sign::NonNegative if value < 0.0 => "at least 0",
+            _ => return Ok(value),
+        };
+        Err(PlantError::Unphysical { param: self.name().into(), field: field.into(), value, allowed: allowed.into() })
+    }
+
     /// Looks a parameter up by its exact name.
     pub fn from_name(name: &str) -> Result<Param, PlantError> {
         Param::ALL
@@ -291,15 +305,7 @@ fn parse_range(p: Param, entry: &toml::Table) -> Result<Range, PlantError> {
                 });
             }
         };
-        if !value.is_finite() {
-            return Err(PlantError::NotFinite { param: p.name().into(), field: name.into(), value });
-        }
-        let allowed = match p.sign() {
-            Sign::Positive if value <= 0.0 => "greater than 0",
-            Sign::NonNegative if value < 0.0 => "at least 0",
-            _ => return Ok(value),
-        };
-        Err(PlantError::Unphysical { param: p.name().into(), field: name.into(), value, allowed: allowed.into() })
+        p.check(name, value)
     };
     let unit = field("unit")?.as_str().ok_or(PlantError::WrongType {
         param: p.name().into(),

@@ -1,5 +1,5 @@
 //! One error enum per domain: LTI algebra, plant files, design files, the nonlinear model and
-//! its integrator.
+//! its integrator, the QFT design engine.
 //! Each variant names the thing that went wrong and carries the values that did.
 
 use thiserror::Error;
@@ -19,6 +19,9 @@ pub enum LtiError {
          add poles so that the numerator degree is at most the denominator degree"
     )]
     Improper { what: String, num_degree: usize, den_degree: usize },
+    /// A state vector of the wrong length was given to a simulation.
+    #[error("state has {found} components; this system has {expected}")]
+    WrongStateLength { expected: usize, found: usize },
     /// A time step or sample time that must be positive is not.
     #[error("{what} must be a positive finite number of seconds, got {value}")]
     BadTimeStep { what: String, value: f64 },
@@ -131,4 +134,47 @@ pub enum NonlinearError {
          chambers keep 1% of their volume V0 = C beta; lower the voltage, or raise ke or beta"
     )]
     OutOfStroke { x: f64, x_min: f64, x_max: f64 },
+}
+
+/// Errors of the QFT design engine ([`crate::qft`]): a spec no controller of the structure can
+/// meet, a correction that does not converge, a prefilter that cannot fit the band, or a bad
+/// option. Each names the frequency and the bound involved.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum QftDesignError {
+    /// An option of the engine is out of range.
+    #[error("design option `{field}` is {value}; it must be {allowed}")]
+    BadOption { field: String, value: f64, allowed: String },
+    /// No gain of the nominal loop, at any phase, meets a bound: the spec asks for less than
+    /// the plant set can give at that frequency.
+    #[error(
+        "at {frequency} rad/s no nominal loop meets the {bound} bound at any phase: the spec is \
+         tighter than the plant uncertainty allows there; widen it"
+    )]
+    EmptyBound { frequency: f64, bound: crate::bounds::BoundKind },
+    /// No phase pair of the controller structure meets every bound; `frequency` and `bound` name
+    /// the bound that rules out the most pairs (`pairs` of them).
+    #[error(
+        "no {structure} controller meets every bound: the {bound} bound at {frequency} rad/s rules \
+         out {pairs} phase pairs; loosen that spec or choose a richer structure"
+    )]
+    StructureInfeasible { structure: String, frequency: f64, bound: crate::bounds::BoundKind, pairs: usize },
+    /// Every controller meeting the bounds leaves the nominal closed loop unstable.
+    #[error("every {structure} controller that meets the bounds makes the nominal closed loop unstable")]
+    NominallyUnstable { structure: String },
+    /// The dense-frequency correction still finds a violation after its last iteration.
+    #[error(
+        "the {bound} bound is still violated at {frequency} rad/s by {excess_db} dB after {iterations} \
+         corrections; the spec is too tight for the structure"
+    )]
+    NotConverged { iterations: usize, frequency: f64, bound: crate::bounds::BoundKind, excess_db: f64 },
+    /// No stable minimum-phase prefilter of the order (or of any order up to the limit tried)
+    /// keeps every plant's `|F T|` in `[|Bl|, |Bu|]`; `frequency` is where the band is narrowest.
+    #[error(
+        "no prefilter of order up to {order} keeps |F T| between |Bl| and |Bu|: at {frequency} rad/s \
+         |F| must lie in [{lower_db} dB, {upper_db} dB]"
+    )]
+    PrefilterInfeasible { order: usize, frequency: f64, lower_db: f64, upper_db: f64 },
+    /// The final robust analysis of the design found a spec not met (the engine writes nothing).
+    #[error("the design fails the final check: {bound} at {frequency} rad/s is {value}, limit {limit}")]
+    Verification { frequency: f64, bound: crate::bounds::BoundKind, value: f64, limit: f64 },
 }

@@ -37,15 +37,25 @@
 //! - [`specs`]: the paper's tracking bounds and design frequencies.
 //! - [`design`]: a design (controller, prefilter, specs) and its JSON file.
 //! - [`analysis`]: robust analysis over a plant set.
+//! - [`compensator`]: `u = sat(K (F r - y))` as it runs, continuous or sampled, with anti-windup.
+//! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the three models
+//!   behind the FMUs.
 //! - [`error`]: one error enum per domain.
 
 pub mod actuator;
 pub mod analysis;
+pub mod bounds;
+pub mod compensator;
 pub mod design;
 pub mod error;
+pub mod fmi2;
+pub mod fmu;
 pub mod nonlinear;
 pub mod ode;
 pub mod poly;
+pub mod prefilter;
+pub mod shaping;
 pub mod specs;
 pub mod ss;
+pub mod templates;
 pub mod tf;

@@ -518,6 +518,21 @@ impl NonlinearActuator {
         Ok(())
     }
 
+    /// The step size the integrator will try next (part of the state for an exact replay).
+    pub fn next_step(&self) -> Option<f64> {
+        self.rk.next_step()
+    }
+
+    /// Sets what [`NonlinearActuator::next_step`] returns, when restoring a saved state.
+    pub fn set_next_step(&mut self, h: Option<f64>) {
+        self.rk.set_next_step(h);
+    }
+
+    /// Sets the clock (the state's time) without moving the state.
+    pub fn set_time(&mut self, t: f64) {
+        self.time = t;
+    }
+
     /// Back to the operating point at time 0; the integrator forgets its step size.
     pub fn reset_to_operating_point(&mut self) {
         self.state = self.model.p.operating_point().state;

@@ -179,6 +179,12 @@ impl Rk45 {
         (self.h > 0.0).then_some(self.h)
     }
 
+    /// Sets the step size the next call starts with (`None` to pick a fresh one), as
+    /// [`Rk45::next_step`] reported it: restoring both makes a saved state replay exactly.
+    pub fn set_next_step(&mut self, h: Option<f64>) {
+        self.h = h.filter(|h| h.is_finite() && *h > 0.0).unwrap_or(0.0);
+    }
+
     /// Forgets the remembered step size, so the next call picks a fresh one (after a jump in the
     /// state, for instance).
     pub fn forget_step(&mut self) {

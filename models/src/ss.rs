@@ -106,6 +106,62 @@ impl DiscreteSs {
     }
 }
 
+/// Steps a state-space system through time with the input held over each step, integrated
+/// exactly (ZOH). The discretisation is cached for the last step size, so a co-simulation that
+/// steps at a constant rate pays for the matrix exponential once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stepper {
+    ss: Ss,
+    x: DVector<f64>,
+    cache: Option<(f64, DMatrix<f64>, DMatrix<f64>)>,
+}
+
+impl Stepper {
+    /// At the zero state.
+    pub fn new(ss: Ss) -> Stepper {
+        let x = DVector::zeros(ss.order());
+        Stepper { ss, x, cache: None }
+    }
+
+    pub fn system(&self) -> &Ss {
+        &self.ss
+    }
+
+    pub fn state(&self) -> &[f64] {
+        self.x.as_slice()
+    }
+
+    /// Replaces the state; fails on a wrong length.
+    pub fn set_state(&mut self, x: &[f64]) -> Result<(), LtiError> {
+        if x.len() != self.x.len() {
+            return Err(LtiError::WrongStateLength { expected: self.x.len(), found: x.len() });
+        }
+        self.x.copy_from_slice(x);
+        Ok(())
+    }
+
+    /// Output `C x + D u` for the input `u` (one value per input).
+    pub fn output(&self, u: &[f64]) -> DVector<f64> {
+        &self.ss.c * &self.x + &self.ss.d * DVector::from_column_slice(u)
+    }
+
+    /// The state the system would reach after `dt` with `u` held, without moving there.
+    pub fn peek(&mut self, u: &[f64], dt: f64) -> Result<DVector<f64>, LtiError> {
+        if self.cache.as_ref().is_none_or(|(h, _, _)| *h != dt) {
+            let d = self.ss.c2d(dt)?;
+            self.cache = Some((dt, d.a, d.b));
+        }
+        let (_, ad, bd) = self.cache.as_ref().expect("filled above");
+        Ok(ad * &self.x + bd * DVector::from_column_slice(u))
+    }
+
+    /// Advances by `dt` seconds with `u` held.
+    pub fn advance(&mut self, u: &[f64], dt: f64) -> Result<(), LtiError> {
+        self.x = self.peek(u, dt)?;
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +215,20 @@ mod tests {
             let k = k as f64;
             assert!((yk - dt * dt * k * (k - 1.0) / 2.0).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn stepper_is_exact_whatever_the_step_size() {
+        // 1/(tau s + 1) with u = 1: y(t) = 1 - exp(-t/tau) at every step end, for mixed steps.
+        let tau = 0.05;
+        let mut s = Stepper::new(Tf::new(vec![1.0], vec![tau, 1.0], "lag").unwrap().to_ss().unwrap());
+        let mut t = 0.0;
+        for dt in [1e-3, 1e-3, 0.02, 3e-4, 0.1, 1e-3] {
+            s.advance(&[1.0], dt).unwrap();
+            t += dt;
+            assert!((s.output(&[1.0])[0] - (1.0 - (-t / tau).exp())).abs() < 1e-12, "t = {t}");
+        }
+        assert!(s.set_state(&[0.0, 0.0]).is_err());
     }
 
     #[test]

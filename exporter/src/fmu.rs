@@ -1,0 +1,128 @@
+//! `qft export fmu`: the three FMUs of a design, as zip files with `modelDescription.xml`, the
+//! binary under `binaries/linux64/<modelIdentifier>.so`, `documentation/index.html` and the
+//! resource the binary reads (`plant.toml` or `design.json`).
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use models::actuator::Actuator;
+use models::design::Design;
+use models::fmi2::info::ModelInfo;
+use zip::write::SimpleFileOptions;
+
+use crate::inputs::{InputError, design};
+use crate::modeldesc::model_description;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// `paper` (the paper's K and F) or a design JSON file.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    design: String,
+    /// Plant file (TOML) whose nominal values become the plant FMUs' parameter start values;
+    /// default: the paper's actuator.
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
+    /// Output folder, created if missing.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+}
+
+/// A failure while writing FMUs.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The output folder or a file in it cannot be written.
+    #[error("cannot write {path}: {message}")]
+    Write { path: String, message: String },
+    /// The FMU binaries are missing and cannot be built.
+    #[error("{0}")]
+    Binaries(String),
+}
+
+fn write_error(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
+    move |e| ExportError::Write { path: path.display().to_string(), message: e.to_string() }
+}
+
+pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
+    let design = design(&args.design)?;
+    let actuator = match &args.plant {
+        Some(path) => Actuator::from_file(path).map_err(InputError::from)?,
+        None => Actuator::paper(),
+    };
+    for path in export_fmus(&design, &actuator, &args.out)? {
+        println!("wrote {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes `ActuatorLinear.fmu`, `ActuatorNonlinear.fmu` and `QftController.fmu` into `out`.
+pub fn export_fmus(design: &Design, actuator: &Actuator, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
+    std::fs::create_dir_all(out).map_err(write_error(out))?;
+    let (plant_so, controller_so) = (binary("fmu_plant")?, binary("fmu_controller")?);
+    let plant_toml = actuator.to_toml();
+    let design_json = design.to_json();
+    let fmus = [
+        (models::fmu::actuator_linear::info(actuator), &plant_so, ("plant.toml", &plant_toml)),
+        (models::fmu::actuator_nonlinear::info(actuator), &plant_so, ("plant.toml", &plant_toml)),
+        (models::fmu::qft_controller::info(design), &controller_so, ("design.json", &design_json)),
+    ];
+    fmus.iter().map(|(info, so, resource)| write_fmu(info, so, *resource, out)).collect()
+}
+
+/// One FMU, written to a temporary file in `out` and renamed into place, so a failed export
+/// never leaves a half-written FMU.
+fn write_fmu(info: &ModelInfo, so: &Path, resource: (&str, &String), out: &Path) -> Result<PathBuf, ExportError> {
+    let path = out.join(format!("{}.fmu", info.model_identifier));
+    let tmp = out.join(format!(".{}.fmu.tmp", info.model_identifier));
+    let binary = std::fs::read(so).map_err(write_error(so))?;
+    let (xml, doc) = (model_description(info), crate::fmudoc::index_html(info));
+    let result = (|| -> std::io::Result<()> {
+        let mut zip = zip::ZipWriter::new(std::fs::File::create(&tmp)?);
+        let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+        let entries: [(String, &[u8]); 4] = [
+            ("modelDescription.xml".into(), xml.as_bytes()),
+            (format!("binaries/linux64/{}.so", info.model_identifier), &binary),
+            ("documentation/index.html".into(), doc.as_bytes()),
+            (format!("resources/{}", resource.0), resource.1.as_bytes()),
+        ];
+        for (name, bytes) in entries {
+            zip.start_file(name, opts.unix_permissions(0o644))?;
+            zip.write_all(bytes)?;
+        }
+        zip.finish()?;
+        Ok(())
+    })();
+    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, &path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(write_error(&path)(e));
+    }
+    Ok(path)
+}
+
+/// The release shared library `lib<name>.so`: built with cargo when this program runs from its
+/// workspace (so the FMU never carries a stale binary), else taken from beside the program.
+fn binary(name: &str) -> Result<PathBuf, ExportError> {
+    let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let crate_name = name.replace('_', "-");
+    if workspace.join("Cargo.toml").exists() {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let status = Command::new(cargo)
+            .args(["build", "--release", "-q", "-p", &crate_name])
+            .current_dir(&workspace)
+            .status()
+            .map_err(|e| ExportError::Binaries(format!("cannot run cargo to build {crate_name}: {e}")))?;
+        if !status.success() {
+            return Err(ExportError::Binaries(format!("`cargo build --release -p {crate_name}` failed")));
+        }
+        return Ok(workspace.join(format!("target/release/lib{name}.so")));
+    }
+    let beside = std::env::current_exe().ok().and_then(|e| e.parent().map(|d| d.join(format!("lib{name}.so"))));
+    match beside {
+        Some(p) if p.exists() => Ok(p),
+        _ => Err(ExportError::Binaries(format!(
+            "lib{name}.so is not beside the qft program; build it with `cargo build --release -p {crate_name}`"
+        ))),
+    }
+}

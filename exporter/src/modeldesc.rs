@@ -1,0 +1,165 @@
+//! `modelDescription.xml` (FMI 2.0) from a model's [`ModelInfo`], written with quick-xml in the
+//! element order the FMI 2.0 schema demands.
+
+use models::fmi2::info::{Dependency, LOG_CATEGORIES, ModelInfo};
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+
+/// Shortest text that reads back as the same f64.
+fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn start<'a>(name: &'a str, attrs: &[(&str, String)]) -> BytesStart<'a> {
+    let mut e = BytesStart::new(name);
+    for (k, v) in attrs {
+        e.push_attribute((*k, v.as_str()));
+    }
+    e
+}
+
+type W = Writer<Vec<u8>>;
+
+fn empty(w: &mut W, name: &str, attrs: &[(&str, String)]) {
+    w.write_event(Event::Empty(start(name, attrs))).expect("writing to memory");
+}
+
+fn open(w: &mut W, name: &str, attrs: &[(&str, String)]) {
+    w.write_event(Event::Start(start(name, attrs))).expect("writing to memory");
+}
+
+fn close(w: &mut W, name: &str) {
+    w.write_event(Event::End(BytesEnd::new(name))).expect("writing to memory");
+}
+
+/// The XML text.
+pub fn model_description(info: &ModelInfo) -> String {
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None))).expect("writing to memory");
+    open(
+        &mut w,
+        "fmiModelDescription",
+        &[
+            ("fmiVersion", "2.0".into()),
+            ("modelName", info.model_name.into()),
+            ("guid", info.guid()),
+            ("description", info.description.clone()),
+            ("generationTool", format!("hydraulic-qft {}", env!("CARGO_PKG_VERSION"))),
+            ("variableNamingConvention", "structured".into()),
+            ("numberOfEventIndicators", "0".into()),
+        ],
+    );
+    let yes = || "true".to_string();
+    let no = || "false".to_string();
+    empty(
+        &mut w,
+        "CoSimulation",
+        &[
+            ("modelIdentifier", info.model_identifier.into()),
+            ("needsExecutionTool", no()),
+            ("canHandleVariableCommunicationStepSize", yes()),
+            ("canInterpolateInputs", no()),
+            ("maxOutputDerivativeOrder", "0".into()),
+            ("canRunAsynchronuously", no()),
+            ("canBeInstantiatedOnlyOncePerProcess", no()),
+            ("canNotUseMemoryManagementFunctions", yes()),
+            ("canGetAndSetFMUstate", yes()),
+            ("canSerializeFMUstate", yes()),
+            ("providesDirectionalDerivative", no()),
+        ],
+    );
+    open(&mut w, "UnitDefinitions", &[]);
+    for u in info.units() {
+        open(&mut w, "Unit", &[("name", u.name.into())]);
+        let exps = [("kg", u.kg), ("m", u.m), ("s", u.s), ("A", u.a)];
+        let attrs: Vec<(&str, String)> = exps.iter().filter(|(_, e)| *e != 0).map(|(k, e)| (*k, e.to_string())).collect();
+        empty(&mut w, "BaseUnit", &attrs);
+        close(&mut w, "Unit");
+    }
+    close(&mut w, "UnitDefinitions");
+    open(&mut w, "LogCategories", &[]);
+    for (name, description) in LOG_CATEGORIES {
+        empty(&mut w, "Category", &[("name", name.into()), ("description", description.into())]);
+    }
+    close(&mut w, "LogCategories");
+    let e = info.default_experiment;
+    empty(&mut w, "DefaultExperiment", &[("startTime", num(e.start)), ("stopTime", num(e.stop)), ("stepSize", num(e.step))]);
+    open(&mut w, "ModelVariables", &[]);
+    for (vr, v) in info.variables.iter().enumerate() {
+        let mut attrs = vec![
+            ("name", v.name.clone()),
+            ("valueReference", vr.to_string()),
+            ("description", v.description.clone()),
+            ("causality", v.causality.as_str().into()),
+            ("variability", v.variability.as_str().into()),
+        ];
+        if let Some(initial) = v.initial {
+            attrs.push(("initial", initial.as_str().into()));
+        }
+        open(&mut w, "ScalarVariable", &attrs);
+        let mut real = Vec::new();
+        if let Some(unit) = v.unit {
+            real.push(("unit", unit.to_string()));
+        }
+        if let Some(min) = v.min {
+            real.push(("min", num(min)));
+        }
+        if let Some(max) = v.max {
+            real.push(("max", num(max)));
+        }
+        if let Some(s) = v.start {
+            real.push(("start", num(s)));
+        }
+        empty(&mut w, "Real", &real);
+        close(&mut w, "ScalarVariable");
+    }
+    close(&mut w, "ModelVariables");
+    open(&mut w, "ModelStructure", &[]);
+    unknowns(&mut w, "Outputs", &info.outputs);
+    unknowns(&mut w, "InitialUnknowns", &info.initial_unknowns);
+    close(&mut w, "ModelStructure");
+    close(&mut w, "fmiModelDescription");
+    String::from_utf8(w.into_inner()).expect("quick-xml writes UTF-8")
+}
+
+/// `<Outputs>` or `<InitialUnknowns>`: indices are 1-based positions in ModelVariables.
+fn unknowns(w: &mut W, element: &str, list: &[Dependency]) {
+    if list.is_empty() {
+        return;
+    }
+    open(w, element, &[]);
+    for d in list {
+        let mut attrs = vec![("index", (d.vr + 1).to_string())];
+        if let Some(deps) = &d.depends_on {
+            attrs.push(("dependencies", deps.iter().map(|v| (v + 1).to_string()).collect::<Vec<_>>().join(" ")));
+        }
+        empty(w, "Unknown", &attrs);
+    }
+    close(w, element);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use models::actuator::Actuator;
+
+    #[test]
+    fn elements_come_in_schema_order_and_carry_the_guid() {
+        let info = models::fmu::actuator_linear::info(&Actuator::paper());
+        let xml = model_description(&info);
+        let order = ["<CoSimulation", "<UnitDefinitions", "<LogCategories", "<DefaultExperiment", "<ModelVariables", "<ModelStructure"];
+        let positions: Vec<usize> = order.iter().map(|e| xml.find(e).unwrap_or_else(|| panic!("{e} missing"))).collect();
+        assert!(positions.windows(2).all(|p| p[0] < p[1]), "{positions:?}");
+        assert!(xml.contains(&format!("guid=\"{}\"", info.guid())));
+        assert!(xml.contains("fmiVersion=\"2.0\""));
+        // Outputs F and x (ScalarVariables 2 and 3) depend on the state only.
+        assert!(xml.contains("<Unknown index=\"2\" dependencies=\"\"/>"));
+    }
+
+    #[test]
+    fn numbers_read_back_exactly() {
+        for x in [0.1, 1.5e-11, 75e3, -0.0012, 4.9778e-5 * 0.0623] {
+            assert_eq!(num(x).parse::<f64>().unwrap(), x);
+        }
+    }
+}

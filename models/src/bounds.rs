@@ -1,0 +1,478 @@
+//! Horowitz bounds on the nominal open loop `L0 = G0 K` at one frequency, over a phase grid.
+//!
+//! A bound says, for each phase of `L0` on the grid (default every 1 degree over 360), which
+//! gains of `L0` (dB) meet a spec for every plant of the template: plant `p` then has
+//! `L_p = L0 G_p/G0`, i.e. the template shifted so that its nominal point sits on `L0`. The
+//! allowed gains are a union of intervals: one interval `[b, inf)` where the bound is open, two
+//! or more branches where it is closed or where it folds (e.g. `(-inf, a] U [b, inf)` around the
+//! M-circle). Phases are modulo 360: every spec depends on the complex value of `L` only.
+//!
+//! ## Specs of one plant: exact, in closed form
+//! Robust stability `|L/(1+L)| <= M`, output sensitivity `|1/(1+L)| <= Ws`, input disturbance
+//! `|G/(1+L)| <= Wd` and control effort `|K/(1+L)| <= Wu` are each, for one plant at a given
+//! phase, a quadratic inequality `a r^2 + b r + c >= 0` in `r = |L0|` (see [`Spec::quadratic`]).
+//! Its roots give the forbidden gains of that plant exactly; the union over the template's
+//! outline ([`crate::templates::Template::outline`]) is forbidden. No gain tolerance is needed.
+//! Each of these specs forbids a region around the critical point `L = -1`, so where the
+//! shifted template would hold `-1` inside its boundary polygon (a plant with a closed-loop pole
+//! on the imaginary axis between the outline's points) the gains are forbidden as well.
+//!
+//! ## Robust tracking: scanned
+//! The tracking spec (spread of `|L/(1+L)|` dB over the plants at most `|Bu| - |Bl|` dB) couples
+//! the plants, so it is scanned: the gain of `L0` from [`SCAN_DB`]`.0` to `.1` in 1 dB steps,
+//! each change between met and not met refined by bisection to the gain tolerance (default
+//! 0.1 dB). The bound is kept on the met side, so a bound point always meets the spec and the
+//! point one tolerance beyond it does not. Features narrower than the 1 dB scan step can be
+//! missed; the design engine verifies every design on the full plant grid for that reason.
+
+use std::fmt;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::templates::{Template, from_nichols, vertical_extent, wrap180};
+
+/// The range of `|L0|` (dB) the tracking scan covers; intervals reaching its ends are taken to
+/// continue to infinity.
+pub const SCAN_DB: (f64, f64) = (-80.0, 220.0);
+
+/// The kinds of bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum BoundKind {
+    Stability,
+    Tracking,
+    Sensitivity,
+    InputDisturbance,
+    ControlEffort,
+}
+
+impl fmt::Display for BoundKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            BoundKind::Stability => "robust stability |L/(1+L)| <= M",
+            BoundKind::Tracking => "robust tracking (spread of |L/(1+L)| <= |Bu| - |Bl|)",
+            BoundKind::Sensitivity => "output sensitivity |1/(1+L)| <= Ws",
+            BoundKind::InputDisturbance => "input disturbance |G/(1+L)| <= Wd",
+            BoundKind::ControlEffort => "control effort |K/(1+L)| <= Wu",
+        })
+    }
+}
+
+/// A spec at one frequency, with its weight's magnitude there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Spec {
+    /// `|L/(1+L)| <= m` for every plant.
+    Stability { m: f64 },
+    /// `max_p |T_p| dB - min_p |T_p| dB <= allowed_db`.
+    Tracking { allowed_db: f64 },
+    /// `|1/(1+L)| <= ws` for every plant.
+    Sensitivity { ws: f64 },
+    /// `|G/(1+L)| <= wd` for every plant.
+    InputDisturbance { wd: f64 },
+    /// `|K/(1+L)| <= wu` for every plant.
+    ControlEffort { wu: f64 },
+}
+
+impl Spec {
+    pub fn kind(&self) -> BoundKind {
+        match self {
+            Spec::Stability { .. } => BoundKind::Stability,
+            Spec::Tracking { .. } => BoundKind::Tracking,
+            Spec::Sensitivity { .. } => BoundKind::Sensitivity,
+            Spec::InputDisturbance { .. } => BoundKind::InputDisturbance,
+            Spec::ControlEffort { .. } => BoundKind::ControlEffort,
+        }
+    }
+
+    /// The single-plant spec as `a r^2 + b r + c >= 0`, `r = |L0|`, for a plant with
+    /// `L_p = r rp e^(j psi)`, `|G_p| = gp` and `|G0| = g0`; `None` for tracking.
+    ///
+    /// Stability: `r^2 rp^2 <= M^2 |1 + L_p|^2`; sensitivity: `Ws^2 |1 + L_p|^2 >= 1`; input
+    /// disturbance: `Wd^2 |1 + L_p|^2 >= gp^2`; control effort: `Wu^2 |1 + L_p|^2 >= r^2/g0^2`,
+    /// with `|1 + L_p|^2 = 1 + 2 r rp cos(psi) + r^2 rp^2`.
+    pub fn quadratic(&self, rp: f64, cos_psi: f64, gp: f64, g0: f64) -> Option<[f64; 3]> {
+        let circle = |w2: f64| [w2 * rp * rp, 2.0 * w2 * rp * cos_psi, w2];
+        Some(match *self {
+            Spec::Tracking { .. } => return None,
+            Spec::Stability { m } => {
+                let m2 = m * m;
+                [rp * rp * (m2 - 1.0), 2.0 * m2 * rp * cos_psi, m2]
+            }
+            Spec::Sensitivity { ws } => {
+                let [a, b, c] = circle(ws * ws);
+                [a, b, c - 1.0]
+            }
+            Spec::InputDisturbance { wd } => {
+                let [a, b, c] = circle(wd * wd);
+                [a, b, c - gp * gp]
+            }
+            Spec::ControlEffort { wu } => {
+                let [a, b, c] = circle(wu * wu);
+                [a - 1.0 / (g0 * g0), b, c]
+            }
+        })
+    }
+
+    /// How far the plants `points` (absolute `(phase deg, gain dB)` of `G_p`, nominal plant at
+    /// `nominal`) miss the spec when `L0` is at `(phase, gain)`: the worst `|X_p| dB - limit dB`
+    /// over the plants (for tracking: spread minus allowed spread). At most 0 means met.
+    pub fn excess_db(&self, points: &[(f64, f64)], nominal: (f64, f64), phase: f64, gain: f64) -> f64 {
+        let loops = points.iter().map(|&(p, g)| (from_nichols(phase + p - nominal.0, gain + g - nominal.1), g));
+        let db = crate::tf::db;
+        let worst = |f: &dyn Fn(num_complex::Complex64, f64) -> f64| loops.clone().map(|(l, g)| f(l, g)).fold(f64::NEG_INFINITY, f64::max);
+        match *self {
+            Spec::Tracking { allowed_db } => {
+                let t: Vec<f64> = loops.clone().map(|(l, _)| db((l / (l + 1.0)).norm())).collect();
+                let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                hi - lo - allowed_db
+            }
+            Spec::Stability { m } => worst(&|l, _| db((l / (l + 1.0)).norm()) - db(m)),
+            Spec::Sensitivity { ws } => worst(&|l, _| -db((l + 1.0).norm()) - db(ws)),
+            Spec::InputDisturbance { wd } => worst(&|l, g| g - db((l + 1.0).norm()) - db(wd)),
+            Spec::ControlEffort { wu } => worst(&|l, _| gain - nominal.1 - db((l + 1.0).norm()) - db(wu)),
+        }
+    }
+}
+
+/// An interval of gains in dB; either end may be infinite.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Interval {
+    pub const ALL: Interval = Interval { lo: f64::NEG_INFINITY, hi: f64::INFINITY };
+
+    pub fn contains(&self, x: f64) -> bool {
+        self.lo <= x && x <= self.hi
+    }
+}
+
+/// The intersection of two sorted lists of disjoint intervals.
+pub fn intersect(a: &[Interval], b: &[Interval]) -> Vec<Interval> {
+    let (mut i, mut j, mut out) = (0, 0, Vec::new());
+    while i < a.len() && j < b.len() {
+        let lo = a[i].lo.max(b[j].lo);
+        let hi = a[i].hi.min(b[j].hi);
+        if lo <= hi {
+            out.push(Interval { lo, hi });
+        }
+        if a[i].hi < b[j].hi { i += 1 } else { j += 1 }
+    }
+    out
+}
+
+/// The complement in `(-inf, inf)` of a union of (possibly overlapping) open intervals.
+fn complement(mut forbidden: Vec<Interval>) -> Vec<Interval> {
+    forbidden.sort_by(|a, b| a.lo.total_cmp(&b.lo));
+    let mut allowed = Vec::new();
+    let mut from = f64::NEG_INFINITY;
+    for f in forbidden {
+        if f.lo > from {
+            allowed.push(Interval { lo: from, hi: f.lo });
+        }
+        from = from.max(f.hi);
+    }
+    if from < f64::INFINITY {
+        allowed.push(Interval { lo: from, hi: f64::INFINITY });
+    }
+    allowed
+}
+
+/// The bound of one spec at one frequency.
+#[derive(Debug, Clone, Serialize)]
+pub struct Bound {
+    pub kind: BoundKind,
+    /// Frequency in rad/s (infinite for the U-contour).
+    pub w: f64,
+    /// Phase grid of `L0`, degrees: 0, -step, -2 step, ... down to above -360.
+    pub phases: Vec<f64>,
+    /// Allowed gains of `L0` (dB) at each phase, sorted, disjoint; empty where nothing is allowed.
+    pub allowed: Vec<Vec<Interval>>,
+}
+
+impl Bound {
+    /// The bound of `spec` for `template` over a phase grid of `phase_step` degrees; `tol_db` is
+    /// the gain tolerance of the tracking scan.
+    pub fn new(spec: Spec, template: &Template, phase_step: f64, tol_db: f64) -> Bound {
+        let (outline, polygon) = (template.outline_offsets(), template.boundary_offsets());
+        Bound::from_offsets(spec, template.w, &outline, &polygon, template.nominal.1, phase_step, tol_db)
+    }
+
+    /// The bound for a template given as offsets `(phase deg, gain dB)` of `G_p/G0` from a
+    /// nominal plant of gain `g0_db`: the outline points and the boundary polygon (which may be
+    /// empty).
+    pub fn from_offsets(
+        spec: Spec,
+        w: f64,
+        offsets: &[(f64, f64)],
+        polygon: &[(f64, f64)],
+        g0_db: f64,
+        phase_step: f64,
+        tol_db: f64,
+    ) -> Bound {
+        let n = (360.0 / phase_step).round() as usize;
+        let phases: Vec<f64> = (0..n).map(|k| -(k as f64) * phase_step).collect();
+        let rp: Vec<f64> = offsets.iter().map(|o| 10f64.powf(o.1 / 20.0)).collect();
+        let g0 = 10f64.powf(g0_db / 20.0);
+        let allowed = phases
+            .par_iter()
+            .map(|&phase| {
+                let cos: Vec<f64> = offsets.iter().map(|o| (phase + o.0).to_radians().cos()).collect();
+                // L_p = -1 for a plant of the filled template when L0's gain is in `critical`.
+                let critical = vertical_extent(polygon, wrap180(-180.0 - phase))
+                    .map(|(lo, hi)| Interval { lo: -hi, hi: -lo });
+                match spec {
+                    Spec::Tracking { allowed_db } => tracking_allowed(&rp, &cos, critical, allowed_db, tol_db),
+                    _ => {
+                        let forbidden = critical
+                            .into_iter()
+                            .chain((0..offsets.len()).flat_map(|i| {
+                                let q = spec.quadratic(rp[i], cos[i], g0 * rp[i], g0).expect("a single-plant spec");
+                                forbidden_db(q)
+                            }))
+                            .collect();
+                        complement(forbidden)
+                    }
+                }
+            })
+            .collect();
+        Bound { kind: spec.kind(), w, phases, allowed }
+    }
+
+    /// Phase step of the grid, degrees.
+    pub fn phase_step(&self) -> f64 {
+        360.0 / self.phases.len() as f64
+    }
+
+    /// The allowed gains at any phase: the intersection of the two grid phases either side of it
+    /// (the phase is taken modulo 360).
+    pub fn allowed_at(&self, phase: f64) -> Vec<Interval> {
+        let n = self.phases.len();
+        let x = (-phase).rem_euclid(360.0) / self.phase_step();
+        let k = (x.floor() as usize) % n;
+        if x == x.floor() {
+            return self.allowed[k].clone();
+        }
+        intersect(&self.allowed[k], &self.allowed[(k + 1) % n])
+    }
+
+    /// True when every phase has some allowed gain.
+    pub fn is_satisfiable(&self) -> bool {
+        self.allowed.iter().all(|a| !a.is_empty())
+    }
+
+    /// True when the bound is open (no low gain is allowed at any phase): the shape of the
+    /// tracking bounds at low frequency. A closed bound lets the loop pass below it.
+    pub fn is_open(&self) -> bool {
+        self.allowed.iter().all(|a| a.first().is_none_or(|i| i.lo > f64::NEG_INFINITY))
+    }
+
+    /// The largest number of separate allowed branches at one phase.
+    pub fn branches(&self) -> usize {
+        self.allowed.iter().map(Vec::len).max().unwrap_or(0)
+    }
+}
+
+/// The gains (dB) where `a r^2 + b r + c < 0` for `r > 0`.
+fn forbidden_db([a, b, c]: [f64; 3]) -> Vec<Interval> {
+    let to_db = |r: f64| if r <= 0.0 { f64::NEG_INFINITY } else { crate::tf::db(r) };
+    let span = |lo: f64, hi: f64| if hi > lo.max(0.0) { vec![Interval { lo: to_db(lo), hi: to_db(hi) }] } else { vec![] };
+    if a == 0.0 {
+        // b r + c < 0.
+        return match b.partial_cmp(&0.0) {
+            Some(std::cmp::Ordering::Greater) => span(0.0, -c / b),
+            Some(std::cmp::Ordering::Less) => span(-c / b, f64::INFINITY),
+            _ if c < 0.0 => span(0.0, f64::INFINITY),
+            _ => vec![],
+        };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc <= 0.0 {
+        return if a < 0.0 { span(0.0, f64::INFINITY) } else { vec![] };
+    }
+    // Roots without cancellation.
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    let (mut r1, mut r2) = (q / a, c / q);
+    if r1 > r2 {
+        std::mem::swap(&mut r1, &mut r2);
+    }
+    if a > 0.0 {
+        span(r1, r2)
+    } else {
+        let mut out = span(0.0, r1);
+        out.extend(span(r2, f64::INFINITY));
+        out
+    }
+}
+
+/// Allowed gains of the tracking spec at one phase; `rp[i]` and `cos[i]` describe plant `i`.
+/// `critical` holds the gains where the template would hold `L = -1` (never met).
+fn tracking_allowed(rp: &[f64], cos: &[f64], critical: Option<Interval>, allowed_db: f64, tol_db: f64) -> Vec<Interval> {
+    let limit = 10f64.powf(allowed_db / 10.0);
+    // max |T|^2 / min |T|^2 <= limit; stops as soon as the ratio is exceeded.
+    let met = |gain: f64| {
+        if critical.is_some_and(|c| c.contains(gain)) {
+            return false;
+        }
+        let r = 10f64.powf(gain / 20.0);
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for i in 0..rp.len() {
+            let x = r * rp[i];
+            let t2 = x * x / (1.0 + 2.0 * x * cos[i] + x * x);
+            lo = lo.min(t2);
+            hi = hi.max(t2);
+            if hi > limit * lo {
+                return false;
+            }
+        }
+        true
+    };
+    let refine = |mut good: f64, mut bad: f64| {
+        while (good - bad).abs() > tol_db {
+            let mid = 0.5 * (good + bad);
+            if met(mid) { good = mid } else { bad = mid }
+        }
+        good
+    };
+    let steps = (SCAN_DB.1 - SCAN_DB.0).round() as usize;
+    let mut out = Vec::new();
+    let mut start = if met(SCAN_DB.0) { Some(f64::NEG_INFINITY) } else { None };
+    let mut prev = SCAN_DB.0;
+    for k in 1..=steps {
+        let g = SCAN_DB.0 + k as f64;
+        let ok = met(g);
+        match (start, ok) {
+            (None, true) => start = Some(refine(g, prev)),
+            (Some(lo), false) => {
+                out.push(Interval { lo, hi: refine(prev, g) });
+                start = None;
+            }
+            _ => {}
+        }
+        prev = g;
+    }
+    if let Some(lo) = start {
+        out.push(Interval { lo, hi: f64::INFINITY });
+    }
+    out
+}
+
+/// The U-contour: the robust stability bound of the high-frequency template, a vertical segment
+/// from `spread.0` to `spread.1` dB about the nominal plant (see
+/// [`crate::templates::high_frequency_spread`]; its length is `V_inf`), sampled every 0.05 dB.
+pub fn u_contour(m: f64, spread: (f64, f64), phase_step: f64) -> Bound {
+    let n = ((spread.1 - spread.0) / 0.05).ceil().max(1.0) as usize;
+    let offsets: Vec<(f64, f64)> =
+        (0..=n).map(|i| (0.0, spread.0 + (spread.1 - spread.0) * i as f64 / n as f64)).collect();
+    Bound::from_offsets(Spec::Stability { m }, f64::INFINITY, &offsets, &[], 0.0, phase_step, 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::actuator::{Actuator, Param, grid};
+
+    fn paper_template(w: f64) -> Template {
+        let a = Actuator::paper();
+        Template::new(&grid(&a, &Param::ALL, 3).unwrap(), &a.nominal(), w)
+    }
+
+    /// Every edge of every allowed interval, tested on the template the bound is computed from
+    /// (its outline; [`crate::templates`] tests that the outline is at least as strict as the
+    /// whole plant set): the edge meets the spec with equality within `tol` dB of gain (a point
+    /// `tol` beyond it does not meet it), and a point 0.5 dB on the good side meets it strictly.
+    fn check_edges(spec: Spec, t: &Template, tol: f64) -> usize {
+        let b = Bound::new(spec, t, 1.0, 0.1);
+        let excess = |phase, gain| spec.excess_db(&t.outline, t.nominal, phase, gain);
+        let mut edges = 0;
+        for (k, &phase) in b.phases.iter().enumerate() {
+            for iv in &b.allowed[k] {
+                for (edge, inward) in [(iv.lo, 1.0), (iv.hi, -1.0)] {
+                    if !edge.is_finite() || (iv.hi - iv.lo) < 1.2 {
+                        continue;
+                    }
+                    edges += 1;
+                    let at = excess(phase, edge);
+                    assert!(at <= 1e-9, "{:?} at w {} phase {phase} gain {edge}: excess {at}", b.kind, t.w);
+                    let beyond = excess(phase, edge - inward * tol);
+                    assert!(beyond > 0.0, "{:?} at w {} phase {phase} gain {edge}: not tight", b.kind, t.w);
+                    let inside = excess(phase, edge + inward * 0.5);
+                    assert!(inside < 0.0, "{:?} at w {} phase {phase} gain {edge}: not strict", b.kind, t.w);
+                }
+            }
+        }
+        edges
+    }
+
+    #[test]
+    fn stability_bound_edges_meet_m_with_equality() {
+        for w in [5.0, 50.0] {
+            let t = paper_template(w);
+            assert!(check_edges(Spec::Stability { m: 1.4 }, &t, 0.1) > 50);
+        }
+    }
+
+    #[test]
+    fn tracking_bound_edges_meet_the_spread_within_the_tolerance() {
+        let s = crate::specs::Specs::paper();
+        for (i, w) in [(5, 5.0), (7, 50.0)] {
+            let t = paper_template(w);
+            let spec = Spec::Tracking { allowed_db: s.allowed_db()[i] };
+            assert!(check_edges(spec, &t, 0.1) > 50);
+        }
+    }
+
+    #[test]
+    fn sensitivity_disturbance_and_effort_bound_edges_are_exact() {
+        let t = paper_template(10.0);
+        assert!(check_edges(Spec::Sensitivity { ws: 2.0 }, &t, 0.1) > 50);
+        // |G/(1+L)| <= 0.1 x the nominal plant's gain, |K/(1+L)| <= 20 dB above 1/|G0|.
+        let g0 = 10f64.powf(t.nominal.1 / 20.0);
+        assert!(check_edges(Spec::InputDisturbance { wd: 0.1 * g0 }, &t, 0.1) > 50);
+        assert!(check_edges(Spec::ControlEffort { wu: 10.0 / g0 }, &t, 0.1) > 50);
+    }
+
+    #[test]
+    fn low_frequency_tracking_bounds_are_open_high_frequency_stability_bounds_closed() {
+        let s = crate::specs::Specs::paper();
+        let t = paper_template(1.0);
+        let b = Bound::new(Spec::Tracking { allowed_db: s.allowed_db()[4] }, &t, 1.0, 0.1);
+        assert!(b.is_open() && b.is_satisfiable());
+        let t = paper_template(70.0);
+        let b = Bound::new(Spec::Stability { m: 1.4 }, &t, 1.0, 0.1);
+        assert!(!b.is_open() && b.branches() == 2, "branches {}", b.branches());
+        // Far from -180 degrees every gain is allowed.
+        assert_eq!(b.allowed_at(-10.0), vec![Interval::ALL]);
+    }
+
+    #[test]
+    fn m_circle_bound_of_a_single_plant_is_the_m_contour() {
+        // One plant: at -180 degrees |L/(1+L)| = M where r/(1 - r) = M or r/(r - 1) = M.
+        let b = Bound::from_offsets(Spec::Stability { m: 1.4 }, 1.0, &[(0.0, 0.0)], &[], 0.0, 1.0, 0.1);
+        let at = b.allowed_at(-180.0);
+        let (lo, hi) = (crate::tf::db(1.4 / 2.4), crate::tf::db(1.4 / 0.4));
+        assert_eq!(at.len(), 2);
+        assert!((at[0].hi - lo).abs() < 1e-9 && (at[1].lo - hi).abs() < 1e-9, "{at:?}");
+    }
+
+    #[test]
+    fn u_contour_is_the_m_contour_stretched_by_v_inf() {
+        let spread = (-13.0, 13.5);
+        let u = u_contour(1.4, spread, 1.0);
+        let at = u.allowed_at(-180.0);
+        let (lo, hi) = (crate::tf::db(1.4 / 2.4), crate::tf::db(1.4 / 0.4));
+        assert!((at[0].hi - (lo - spread.1)).abs() < 1e-9 && (at[1].lo - (hi - spread.0)).abs() < 1e-9, "{at:?}");
+    }
+
+    #[test]
+    fn interval_algebra() {
+        let i = |lo, hi| Interval { lo, hi };
+        let inf = f64::INFINITY;
+        assert_eq!(intersect(&[i(-inf, 1.0), i(3.0, inf)], &[i(0.0, 5.0)]), vec![i(0.0, 1.0), i(3.0, 5.0)]);
+        assert_eq!(complement(vec![i(2.0, 4.0), i(-inf, 0.0), i(3.0, 5.0)]), vec![i(0.0, 2.0), i(5.0, inf)]);
+        assert_eq!(complement(vec![]), vec![Interval::ALL]);
+        assert_eq!(complement(vec![i(-inf, inf)]), vec![]);
+    }
+}

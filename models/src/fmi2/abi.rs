@@ -1,0 +1,561 @@
+//! The FMI 2.0 co-simulation C functions, written once for every FMU of the project.
+//!
+//! A cdylib exports them with [`crate::export_fmi2!`], naming its factory: the function that
+//! turns the GUID and resource folder given to `fmi2Instantiate` into a model. Every function
+//! here checks its pointers, catches any panic (a panic never unwinds into the host: the call
+//! returns `fmi2Fatal` and the instance refuses everything but `fmi2FreeInstance`), and turns
+//! the instance's `Result` into an `fmi2Status`.
+
+use std::ffi::{CStr, CString};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+use fmi_sys::fmi2::{
+    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Component, fmi2ComponentEnvironment,
+    fmi2FMUstate, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
+};
+
+use super::info::ModelInfo;
+use super::instance::{Instance, Logger, Model, Status};
+
+/// What a cdylib provides: the model for a GUID and resource folder, or why there is none.
+pub type Factory = fn(guid: &str, resources: Option<&std::path::Path>) -> Result<(ModelInfo, Box<dyn Model>), String>;
+
+const OK: fmi2Status = Status::Ok as fmi2Status;
+const DISCARD: fmi2Status = Status::Discard as fmi2Status;
+const ERROR: fmi2Status = Status::Error as fmi2Status;
+const FATAL: fmi2Status = Status::Fatal as fmi2Status;
+
+/// The host's logger callback.
+struct HostLogger {
+    callback: fmi2CallbackLogger,
+    env: fmi2ComponentEnvironment,
+    name: CString,
+}
+
+// SAFETY: the host's environment pointer is only handed back to the host's own callback, on the
+// thread that called into the FMU; FMI 2.0 makes the host responsible for that pointer.
+unsafe impl Send for HostLogger {}
+
+impl Logger for HostLogger {
+    fn log(&self, status: Status, category: &str, message: &str) {
+        let Some(callback) = self.callback else { return };
+        let category = CString::new(category).unwrap_or_default();
+        // A NUL inside a message would cut it short; replace it rather than lose the message.
+        let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // SAFETY: every pointer is a valid NUL-terminated string for the duration of the call;
+        // the message goes through "%s" so a '%' in it is not read as a format directive.
+        unsafe {
+            callback(self.env, self.name.as_ptr(), status as fmi2Status, category.as_ptr(), c"%s".as_ptr(), message.as_ptr())
+        };
+    }
+}
+
+/// Reads a C string; `None` for a null pointer or invalid UTF-8.
+///
+/// # Safety
+/// `s` is null or a valid NUL-terminated string.
+unsafe fn text(s: fmi2String) -> Option<String> {
+    if s.is_null() {
+        return None;
+    }
+    // SAFETY: non-null and NUL-terminated by the caller's contract.
+    unsafe { CStr::from_ptr(s) }.to_str().ok().map(str::to_string)
+}
+
+/// The folder a `file:` URI names (`file:///a/b`, `file:/a/b`, with %-escapes).
+pub fn uri_to_path(uri: &str) -> Option<PathBuf> {
+    // `file:///a` and `file://localhost/a` carry an authority; `file:/a` does not.
+    let rest = uri.strip_prefix("file://").map(|r| r.strip_prefix("localhost").unwrap_or(r)).or_else(|| uri.strip_prefix("file:"))?;
+    let bytes = rest.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    Some(PathBuf::from(String::from_utf8(out).ok()?))
+}
+
+/// Runs `f` on the instance behind `c`, catching panics.
+///
+/// # Safety
+/// `c` is null or a pointer returned by [`instantiate`] and not yet freed.
+unsafe fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> Result<(), ()>) -> fmi2Status {
+    if c.is_null() {
+        return ERROR;
+    }
+    // SAFETY: by the caller's contract `c` is a live instance created by `instantiate`.
+    let instance = unsafe { &mut *(c as *mut Instance) };
+    match catch_unwind(AssertUnwindSafe(|| f(instance))) {
+        Ok(Ok(())) => OK,
+        Ok(Err(())) => ERROR,
+        Err(_) => {
+            instance.set_fatal();
+            let _ = catch_unwind(AssertUnwindSafe(|| instance.fail::<()>("internal error (panic); free this instance")));
+            FATAL
+        }
+    }
+}
+
+/// `fmi2Instantiate`: null on any failure, after logging why through the host's logger.
+///
+/// # Safety
+/// The pointers are null or as FMI 2.0 specifies.
+pub unsafe fn instantiate(
+    factory: Factory,
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        // SAFETY: non-null, and the host keeps the callbacks alive for the instance's lifetime.
+        let functions = unsafe { &*functions };
+        // SAFETY: strings from the host, null or NUL-terminated.
+        let (name, guid, resources) = unsafe { (text(instance_name), text(guid), text(resource_location)) };
+        let name = name.unwrap_or_else(|| "unnamed".into());
+        let logger = HostLogger {
+            callback: functions.logger,
+            env: functions.componentEnvironment,
+            name: CString::new(name.clone()).unwrap_or_default(),
+        };
+        if fmu_type != fmi_sys::fmi2::fmi2Type_fmi2CoSimulation {
+            logger.log(Status::Error, "logStatusError", "fmi2Instantiate: only co-simulation (fmi2CoSimulation) is supported");
+            return std::ptr::null_mut();
+        }
+        let Some(guid) = guid else {
+            logger.log(Status::Error, "logStatusError", "fmi2Instantiate: fmuGUID is null");
+            return std::ptr::null_mut();
+        };
+        let folder = resources.as_deref().and_then(uri_to_path);
+        match factory(&guid, folder.as_deref()) {
+            Ok((info, model)) => {
+                let instance = Instance::new(&name, info, model, Box::new(logger), logging_on != 0);
+                Box::into_raw(Box::new(instance)) as fmi2Component
+            }
+            Err(why) => {
+                logger.log(Status::Error, "logStatusError", &format!("fmi2Instantiate: {why}"));
+                std::ptr::null_mut()
+            }
+        }
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+/// `fmi2FreeInstance`.
+///
+/// # Safety
+/// `c` is null or a live instance, not used again afterwards.
+pub unsafe fn free_instance(c: fmi2Component) {
+    if !c.is_null() {
+        // SAFETY: created by Box::into_raw in `instantiate` and freed only here.
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(c as *mut Instance) })));
+    }
+}
+
+/// # Safety
+/// As FMI 2.0 specifies for `fmi2SetDebugLogging`.
+pub unsafe fn set_debug_logging(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+    // SAFETY: `c` per the contract; `categories` holds `n` strings when non-null.
+    unsafe {
+        with_instance(c, |i| {
+            if n > 0 && categories.is_null() {
+                return i.fail("fmi2SetDebugLogging: categories is null");
+            }
+            let names: Vec<String> = (0..n).map(|k| text(*categories.add(k)).unwrap_or_default()).collect();
+            i.set_debug_logging(on != 0, &names)
+        })
+    }
+}
+
+/// # Safety
+/// `c` per FMI 2.0.
+pub unsafe fn setup_experiment(c: fmi2Component, stop_defined: fmi2Boolean, start: fmi2Real, stop: fmi2Real) -> fmi2Status {
+    // SAFETY: `c` per the contract.
+    unsafe { with_instance(c, |i| i.setup_experiment(start, (stop_defined != 0).then_some(stop))) }
+}
+
+/// Calls without arguments.
+///
+/// # Safety
+/// `c` per FMI 2.0.
+pub unsafe fn simple(c: fmi2Component, f: fn(&mut Instance) -> Result<(), ()>) -> fmi2Status {
+    // SAFETY: `c` per the contract.
+    unsafe { with_instance(c, f) }
+}
+
+/// # Safety
+/// `vr` and `value` hold `n` elements when non-null.
+pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Real) -> fmi2Status {
+    // SAFETY: as documented above.
+    unsafe {
+        with_instance(c, |i| {
+            if n > 0 && (vr.is_null() || value.is_null()) {
+                return i.fail("fmi2GetReal: vr[] or value[] is null");
+            }
+            if n == 0 {
+                return i.check(super::instance::Call::GetValues, "fmi2GetReal");
+            }
+            i.get_real(std::slice::from_raw_parts(vr, n), std::slice::from_raw_parts_mut(value, n))
+        })
+    }
+}
+
+/// # Safety
+/// `vr` and `value` hold `n` elements when non-null.
+pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Real) -> fmi2Status {
+    // SAFETY: as documented above.
+    unsafe {
+        with_instance(c, |i| {
+            if n > 0 && (vr.is_null() || value.is_null()) {
+                return i.fail("fmi2SetReal: vr[] or value[] is null");
+            }
+            if n == 0 {
+                return i.check(super::instance::Call::SetValues, "fmi2SetReal");
+            }
+            i.set_real(std::slice::from_raw_parts(vr, n), std::slice::from_raw_parts(value, n))
+        })
+    }
+}
+
+/// Integer, Boolean and String access: these FMUs have only Real variables, so any value
+/// reference is an error and an empty request succeeds.
+///
+/// # Safety
+/// `c` per FMI 2.0.
+pub unsafe fn no_variables_of_type(c: fmi2Component, n: usize, function: &'static str, call: super::instance::Call) -> fmi2Status {
+    // SAFETY: `c` per the contract.
+    unsafe {
+        with_instance(c, |i| {
+            i.check(call, function)?;
+            if n > 0 {
+                return i.fail(&format!("{function}: this FMU has no variables of that type"));
+            }
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// `c` per FMI 2.0.
+pub unsafe fn do_step(c: fmi2Component, t: fmi2Real, h: fmi2Real) -> fmi2Status {
+    // SAFETY: `c` per the contract.
+    unsafe { with_instance(c, |i| i.do_step(t, h)) }
+}
+
+/// `fmi2CancelStep`: steps never run asynchronously, so there is never one to cancel.
+///
+/// # Safety
+/// `c` per FMI 2.0.
+pub unsafe fn cancel_step(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` per the contract.
+    unsafe { with_instance(c, |i| i.check(super::instance::Call::CancelStep, "fmi2CancelStep")) }
+}
+
+/// Capabilities these FMUs do not have (`canInterpolateInputs`, `maxOutputDerivativeOrder`,
+/// directional derivatives): always an error, with a message.
+///
+/// # Safety
+/// `c` per FMI 2.0.
+pub unsafe fn unsupported(c: fmi2Component, function: &'static str) -> fmi2Status {
+    // SAFETY: `c` per the contract.
+    unsafe { with_instance(c, |i| i.fail(&format!("{function}: not supported by this FMU (see its capability flags)"))) }
+}
+
+/// `fmi2GetStatus` and friends. The only answers: the last successful time (`fmi2GetRealStatus`)
+/// and `fmi2Terminated` = false (`fmi2GetBooleanStatus`); other kinds are `fmi2Discard`.
+///
+/// # Safety
+/// `value` is null or points to writable memory of the kind's type.
+pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, real: *mut fmi2Real, boolean: *mut fmi2Boolean) -> fmi2Status {
+    let mut answered = false;
+    // SAFETY: `c` per the contract, the out pointers checked for null.
+    let status = unsafe {
+        with_instance(c, |i| {
+            let t = i.last_successful_time()?;
+            if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2LastSuccessfulTime && !real.is_null() {
+                *real = t;
+                answered = true;
+            } else if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2Terminated && !boolean.is_null() {
+                *boolean = 0;
+                answered = true;
+            }
+            Ok(())
+        })
+    };
+    if status == OK && !answered { DISCARD } else { status }
+}
+
+/// `fmi2GetFMUstate`: a new handle in `*state`, or the saved state behind an existing one updated.
+///
+/// # Safety
+/// `state` is null or points to an `fmi2FMUstate`.
+pub unsafe fn get_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `c` per the contract, `state` checked for null.
+    unsafe {
+        with_instance(c, |i| {
+            if state.is_null() {
+                return i.fail("fmi2GetFMUstate: FMUstate is null");
+            }
+            if (*state).is_null() {
+                *state = i.get_fmu_state()? as fmi2FMUstate;
+                Ok(())
+            } else {
+                i.update_fmu_state(*state as u64)
+            }
+        })
+    }
+}
+
+/// # Safety
+/// `c` per FMI 2.0; `state` any value (unknown handles are refused).
+pub unsafe fn set_fmu_state(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `c` per the contract.
+    unsafe { with_instance(c, |i| i.set_fmu_state(state as u64)) }
+}
+
+/// # Safety
+/// `state` is null or points to an `fmi2FMUstate`.
+pub unsafe fn free_fmu_state(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `c` per the contract, `state` checked for null.
+    unsafe {
+        with_instance(c, |i| {
+            if state.is_null() || (*state).is_null() {
+                return Ok(());
+            }
+            i.free_fmu_state(*state as u64)?;
+            *state = std::ptr::null_mut();
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// `size` is null or writable.
+pub unsafe fn serialized_size(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+    // SAFETY: `c` per the contract, `size` checked for null.
+    unsafe {
+        with_instance(c, |i| {
+            if size.is_null() {
+                return i.fail("fmi2SerializedFMUstateSize: size is null");
+            }
+            *size = i.serialize_fmu_state(state as u64)?.len();
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// `bytes` is null or holds `size` writable bytes.
+pub unsafe fn serialize(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status {
+    // SAFETY: `c` per the contract, `bytes` checked for null and its length against `size`.
+    unsafe {
+        with_instance(c, |i| {
+            let data = i.serialize_fmu_state(state as u64)?;
+            if bytes.is_null() || size < data.len() {
+                return i.fail(&format!("fmi2SerializeFMUstate: buffer of {size} bytes, {} needed", data.len()));
+            }
+            std::ptr::copy_nonoverlapping(data.as_ptr(), bytes as *mut u8, data.len());
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// `bytes` is null or holds `size` readable bytes; `state` is null or writable.
+pub unsafe fn deserialize(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+    // SAFETY: `c` per the contract, pointers checked for null.
+    unsafe {
+        with_instance(c, |i| {
+            if bytes.is_null() || state.is_null() {
+                return i.fail("fmi2DeSerializeFMUstate: serializedState or FMUstate is null");
+            }
+            let data = std::slice::from_raw_parts(bytes as *const u8, size);
+            let handle = i.deserialize_fmu_state(data)?;
+            if !(*state).is_null() {
+                let _ = i.free_fmu_state(*state as u64);
+            }
+            *state = handle as fmi2FMUstate;
+            Ok(())
+        })
+    }
+}
+
+/// Exports the FMI 2.0 co-simulation functions from a cdylib. `$factory` is a [`Factory`].
+#[macro_export]
+macro_rules! export_fmi2 {
+    ($factory:path) => {
+        mod fmi2_exports {
+            #![allow(non_snake_case, clippy::missing_safety_doc)]
+            use $crate::fmi2::abi as a;
+            use $crate::fmi2::instance::{Call, Instance};
+            use $crate::fmi2::sys::*;
+
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetTypesPlatform() -> fmi2String {
+                c"default".as_ptr()
+            }
+            #[unsafe(no_mangle)]
+            pub extern "C" fn fmi2GetVersion() -> fmi2String {
+                c"2.0".as_ptr()
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Instantiate(
+                name: fmi2String, kind: fmi2Type, guid: fmi2String, resources: fmi2String,
+                functions: *const fmi2CallbackFunctions, _visible: fmi2Boolean, logging: fmi2Boolean,
+            ) -> fmi2Component {
+                unsafe { a::instantiate($factory, name, kind, guid, resources, functions, logging) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+                unsafe { a::free_instance(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
+                unsafe { a::set_debug_logging(c, on, n, cats) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, _tol_defined: fmi2Boolean, _tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status {
+                unsafe { a::setup_experiment(c, stop_defined, start, stop) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+                unsafe { a::simple(c, Instance::enter_initialization_mode) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+                unsafe { a::simple(c, Instance::exit_initialization_mode) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+                unsafe { a::simple(c, Instance::terminate) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+                unsafe { a::simple(c, Instance::reset) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
+                unsafe { a::get_real(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
+                unsafe { a::set_real(c, vr, n, v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *mut fmi2Integer) -> fmi2Status {
+                unsafe { a::no_variables_of_type(c, n, "fmi2GetInteger", Call::GetValues) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *mut fmi2Boolean) -> fmi2Status {
+                unsafe { a::no_variables_of_type(c, n, "fmi2GetBoolean", Call::GetValues) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *mut fmi2String) -> fmi2Status {
+                unsafe { a::no_variables_of_type(c, n, "fmi2GetString", Call::GetValues) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *const fmi2Integer) -> fmi2Status {
+                unsafe { a::no_variables_of_type(c, n, "fmi2SetInteger", Call::SetValues) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *const fmi2Boolean) -> fmi2Status {
+                unsafe { a::no_variables_of_type(c, n, "fmi2SetBoolean", Call::SetValues) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *const fmi2String) -> fmi2Status {
+                unsafe { a::no_variables_of_type(c, n, "fmi2SetString", Call::SetValues) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
+                unsafe { a::get_fmu_state(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
+                unsafe { a::set_fmu_state(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
+                unsafe { a::free_fmu_state(c, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+                unsafe { a::serialized_size(c, s, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status {
+                unsafe { a::serialize(c, s, b, size) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
+                unsafe { a::deserialize(c, b, size, s) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dz: *const fmi2Real, _du: *mut fmi2Real) -> fmi2Status {
+                unsafe { a::unsupported(c, "fmi2GetDirectionalDerivative") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
+                unsafe { a::unsupported(c, "fmi2SetRealInputDerivatives") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
+                unsafe { a::unsupported(c, "fmi2GetRealOutputDerivatives") }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
+                unsafe { a::do_step(c, t, h) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+                unsafe { a::cancel_step(c) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2Status) -> fmi2Status {
+                unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status {
+                unsafe { a::get_status(c, k, v, std::ptr::null_mut()) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2Integer) -> fmi2Status {
+                unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status {
+                unsafe { a::get_status(c, k, std::ptr::null_mut(), v) }
+            }
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2String) -> fmi2Status {
+                unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
+            }
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resource_uris_in_the_forms_tools_send() {
+        for uri in ["file:///tmp/a%20b/resources", "file:/tmp/a%20b/resources", "file://localhost/tmp/a%20b/resources"] {
+            assert_eq!(uri_to_path(uri), Some(PathBuf::from("/tmp/a b/resources")), "{uri}");
+        }
+        assert_eq!(uri_to_path("http://x/y"), None);
+        assert_eq!(uri_to_path("file:///bad%zz"), None);
+    }
+}

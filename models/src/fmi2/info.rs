@@ -1,0 +1,279 @@
+//! What an FMU declares about itself: variables, units, structure, capabilities, default
+//! experiment, and the GUID computed from all of it.
+//!
+//! The FMU binary builds its [`ModelInfo`] at instantiation and the exporter writes
+//! `modelDescription.xml` from the same value, so the two cannot disagree; the GUID is a hash
+//! of the content, checked by `fmi2Instantiate`.
+
+/// FMI 2.0 causality of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+/// FMI 2.0 variability of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Continuous,
+}
+
+/// FMI 2.0 `initial` attribute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+impl Causality {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        }
+    }
+}
+
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+impl Initial {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// One Real variable; its value reference is its index in [`ModelInfo::variables`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub description: String,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None` where FMI 2.0 forbids the attribute (inputs) or fixes it by default.
+    pub initial: Option<Initial>,
+    /// A unit of [`UNITS`], or `None` for a dimensionless number.
+    pub unit: Option<&'static str>,
+    /// Start value; `None` for calculated variables.
+    pub start: Option<f64>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Variable {
+    /// A fixed parameter with a start value (`initial = exact`).
+    pub fn parameter(name: impl Into<String>, unit: Option<&'static str>, start: f64, description: impl Into<String>) -> Self {
+        Variable {
+            name: name.into(),
+            description: description.into(),
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            unit,
+            start: Some(start),
+            min: None,
+            max: None,
+        }
+    }
+
+    /// A continuous input with a start value.
+    pub fn input(name: &str, unit: &'static str, start: f64, description: &str) -> Self {
+        Variable {
+            name: name.into(),
+            description: description.into(),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            unit: Some(unit),
+            start: Some(start),
+            min: None,
+            max: None,
+        }
+    }
+
+    /// A continuous output computed by the model (`initial = calculated`).
+    pub fn output(name: &str, unit: &'static str, description: &str) -> Self {
+        Variable {
+            name: name.into(),
+            description: description.into(),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            unit: Some(unit),
+            start: None,
+            min: None,
+            max: None,
+        }
+    }
+
+    pub fn with_min(mut self, min: f64) -> Self {
+        self.min = Some(min);
+        self
+    }
+}
+
+/// A unit and its SI base-unit exponents (kg, m, s, A), as `UnitDefinitions` wants them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unit {
+    pub name: &'static str,
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub a: i32,
+}
+
+/// Every unit an FMU of this project may use.
+pub const UNITS: [Unit; 17] = [
+    Unit { name: "V", kg: 1, m: 2, s: -3, a: -1 },
+    Unit { name: "N", kg: 1, m: 1, s: -2, a: 0 },
+    Unit { name: "m", kg: 0, m: 1, s: 0, a: 0 },
+    Unit { name: "m/s", kg: 0, m: 1, s: -1, a: 0 },
+    Unit { name: "Pa", kg: 1, m: -1, s: -2, a: 0 },
+    Unit { name: "s", kg: 0, m: 0, s: 1, a: 0 },
+    Unit { name: "kg", kg: 1, m: 0, s: 0, a: 0 },
+    Unit { name: "N/m", kg: 1, m: 0, s: -2, a: 0 },
+    Unit { name: "m^2/s", kg: 0, m: 2, s: -1, a: 0 },
+    Unit { name: "m^3/(Pa s)", kg: -1, m: 4, s: 1, a: 0 },
+    Unit { name: "m^3/Pa", kg: -1, m: 4, s: 2, a: 0 },
+    Unit { name: "N s/m", kg: 1, m: 0, s: -1, a: 0 },
+    Unit { name: "m^2", kg: 0, m: 2, s: 0, a: 0 },
+    Unit { name: "m/V", kg: -1, m: -1, s: 3, a: 1 },
+    Unit { name: "kg/m^3", kg: 1, m: -3, s: 0, a: 0 },
+    Unit { name: "V/N", kg: 0, m: 1, s: -1, a: -1 },
+    Unit { name: "N/N", kg: 0, m: 0, s: 0, a: 0 },
+];
+
+/// An output or initial unknown and the value references it depends on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dependency {
+    pub vr: u32,
+    /// `Some(list)`: exactly these (an empty list: none, the value follows from the state
+    /// alone); `None`: it may depend on every known variable (the attribute is left out).
+    pub depends_on: Option<Vec<u32>>,
+}
+
+/// The default experiment of `modelDescription.xml`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DefaultExperiment {
+    pub start: f64,
+    pub stop: f64,
+    pub step: f64,
+}
+
+/// The log categories every FMU of this project offers, with their descriptions.
+pub const LOG_CATEGORIES: [(&str, &str); 4] = [
+    ("logStatusError", "errors: calls in the wrong state, invalid arguments and values"),
+    ("logStatusWarning", "warnings"),
+    ("logEvents", "initialization, reset, termination, FMU state save and restore"),
+    ("logAll", "every call, with its arguments"),
+];
+
+/// Everything `modelDescription.xml` says about one FMU.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    /// The binary's name and the co-simulation `modelIdentifier`.
+    pub model_identifier: &'static str,
+    pub description: String,
+    pub variables: Vec<Variable>,
+    /// Outputs, each with the inputs it depends on directly (feedthrough).
+    pub outputs: Vec<Dependency>,
+    /// What initialization computes: every output and calculated parameter, by FMI 2.0's rule.
+    pub initial_unknowns: Vec<Dependency>,
+    pub default_experiment: DefaultExperiment,
+}
+
+impl ModelInfo {
+    /// The value reference of the variable called `name`.
+    pub fn vr(&self, name: &str) -> Option<u32> {
+        self.variables.iter().position(|v| v.name == name).map(|i| i as u32)
+    }
+
+    /// The GUID: a 128-bit FNV-1a hash of the identifier, the crate version and every variable
+    /// attribute (start values included), written in the usual 8-4-4-4-12 form. The same content
+    /// always gives the same GUID; any change to what the XML declares changes it.
+    pub fn guid(&self) -> String {
+        let mut text = format!("{}|{}|{}|{}|", self.model_identifier, self.model_name, env!("CARGO_PKG_VERSION"), self.description);
+        for v in &self.variables {
+            text += &format!(
+                "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?};",
+                v.name, v.description, v.causality, v.variability, v.initial, v.unit, v.start.map(f64::to_bits), v.min, v.max
+            );
+        }
+        for d in self.outputs.iter().chain(&self.initial_unknowns) {
+            text += &format!("{}:{:?};", d.vr, d.depends_on);
+        }
+        let h = fnv1a_128(text.as_bytes());
+        let hex = format!("{h:032x}");
+        format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
+    }
+
+    /// The units the variables use, in [`UNITS`] order.
+    pub fn units(&self) -> Vec<Unit> {
+        UNITS.iter().filter(|u| self.variables.iter().any(|v| v.unit == Some(u.name))).copied().collect()
+    }
+}
+
+/// 128-bit FNV-1a.
+pub fn fnv1a_128(bytes: &[u8]) -> u128 {
+    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
+    const PRIME: u128 = 0x0000000001000000000000000000013B;
+    bytes.iter().fold(OFFSET, |h, &b| (h ^ b as u128).wrapping_mul(PRIME))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info(start: f64) -> ModelInfo {
+        ModelInfo {
+            model_name: "M",
+            model_identifier: "M",
+            description: "d".into(),
+            variables: vec![Variable::input("u", "V", 0.0, "in"), Variable::parameter("k", Some("N"), start, "gain")],
+            outputs: vec![],
+            initial_unknowns: vec![],
+            default_experiment: DefaultExperiment { start: 0.0, stop: 1.0, step: 1e-3 },
+        }
+    }
+
+    #[test]
+    fn guid_is_stable_and_follows_the_content() {
+        assert_eq!(info(1.0).guid(), info(1.0).guid());
+        assert_ne!(info(1.0).guid(), info(2.0).guid());
+        let g = info(1.0).guid();
+        assert_eq!(g.len(), 38);
+        assert!(g.starts_with('{') && g.ends_with('}'));
+    }
+
+    #[test]
+    fn fnv1a_128_known_vectors() {
+        // Published FNV-1a 128-bit test vectors.
+        assert_eq!(fnv1a_128(b""), 0x6c62272e07bb014262b821756295c58d);
+        assert_eq!(fnv1a_128(b"a"), 0xd228cb696f1a8caf78912b704e4a8964);
+    }
+
+    #[test]
+    fn only_used_units_are_declared() {
+        let names: Vec<_> = info(1.0).units().iter().map(|u| u.name).collect();
+        assert_eq!(names, vec!["V", "N"]);
+    }
+}

@@ -1,0 +1,502 @@
+//! The FMI 2.0 co-simulation state machine and everything an FMU does that does not depend on
+//! the model: argument and state checks, logging, value storage, FMU state save/restore and its
+//! byte layout. Pure Rust: the C boundary is in [`super::abi`].
+
+use std::collections::HashMap;
+
+use super::info::{Causality, ModelInfo, Variability};
+
+/// What a model must provide; the instance does the rest.
+///
+/// All variables are Reals stored by the instance in `values`, indexed by value reference.
+pub trait Model: Send {
+    /// Checks the parameters in `values` and builds the model from them, from rest. Called on
+    /// entering initialization, on leaving it, and on reset. The message of an error names the
+    /// parameter and what is allowed. `t` is the instance's time.
+    fn initialize(&mut self, values: &[f64], t: f64) -> Result<(), String>;
+    /// Writes the outputs that follow from the state and the inputs as last set.
+    fn update_outputs(&mut self, values: &mut [f64]);
+    /// Advances from `t` to `t + h` with the inputs held, then updates the outputs.
+    fn do_step(&mut self, values: &mut [f64], t: f64, h: f64) -> Result<(), String>;
+    /// The model's internal state (not the variables) as numbers, for FMU state save/restore.
+    fn state(&self) -> Vec<f64>;
+    /// Restores what [`Model::state`] returned; fails on a vector of the wrong length.
+    fn set_state(&mut self, state: &[f64]) -> Result<(), String>;
+}
+
+/// The states of the FMI 2.0 co-simulation state machine (`StepInProgress` never occurs: every
+/// `fmi2DoStep` completes before it returns).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum State {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+/// The calls whose allowed states differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Call {
+    SetDebugLogging,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetValues,
+    SetValues,
+    FmuState,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    SetInputDerivatives,
+    GetOutputDerivatives,
+}
+
+impl Call {
+    /// Whether the FMI 2.0 standard (section 4.2.4) allows this call in state `s`.
+    pub fn allowed_in(self, s: State) -> bool {
+        use State::*;
+        match self {
+            Call::SetDebugLogging | Call::Reset | Call::FmuState => s != Fatal,
+            Call::SetupExperiment | Call::EnterInitializationMode => s == Instantiated,
+            Call::ExitInitializationMode => s == InitializationMode,
+            Call::Terminate => matches!(s, StepComplete | StepFailed),
+            Call::GetValues => !matches!(s, Instantiated | Fatal),
+            Call::SetValues | Call::SetInputDerivatives => matches!(s, Instantiated | InitializationMode | StepComplete),
+            Call::DoStep => s == StepComplete,
+            Call::CancelStep => false,
+            Call::GetStatus => matches!(s, StepComplete | StepFailed | Terminated),
+            Call::GetOutputDerivatives => matches!(s, StepComplete | StepFailed | Terminated | Error),
+        }
+    }
+}
+
+/// FMI 2.0 status codes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+}
+
+/// Log categories, in [`super::info::LOG_CATEGORIES`] order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Category {
+    Error = 0,
+    Warning = 1,
+    Events = 2,
+    All = 3,
+}
+
+/// Where log messages go: the host's callback, or a test's buffer.
+pub trait Logger: Send {
+    fn log(&self, status: Status, category: &str, message: &str);
+}
+
+/// A saved FMU state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    time: f64,
+    state: State,
+    values: Vec<f64>,
+    model: Vec<f64>,
+}
+
+/// The magic and layout version at the start of a serialized FMU state.
+const SNAPSHOT_MAGIC: &[u8; 8] = b"HQFTFMU1";
+
+/// One FMU instance: the generic part of every model of this project.
+pub struct Instance {
+    name: String,
+    info: ModelInfo,
+    model: Box<dyn Model>,
+    logger: Box<dyn Logger>,
+    logging_on: bool,
+    categories: [bool; 4],
+    state: State,
+    time: f64,
+    stop_time: Option<f64>,
+    values: Vec<f64>,
+    outputs_stale: bool,
+    snapshots: HashMap<u64, Snapshot>,
+    next_snapshot: u64,
+}
+
+/// `Err` carries nothing: the message has been logged already.
+pub type Logged<T> = Result<T, ()>;
+
+impl Instance {
+    /// A new instance in state `Instantiated`, its variables at their start values.
+    pub fn new(name: &str, info: ModelInfo, model: Box<dyn Model>, logger: Box<dyn Logger>, logging_on: bool) -> Instance {
+        let values = start_values(&info);
+        let instance = Instance {
+            name: name.to_string(),
+            info,
+            model,
+            logger,
+            logging_on,
+            categories: [true; 4],
+            state: State::Instantiated,
+            time: 0.0,
+            stop_time: None,
+            values,
+            outputs_stale: true,
+            snapshots: HashMap::new(),
+            next_snapshot: 1,
+        };
+        let guid = instance.info.guid();
+        instance.log(Category::Events, &format!("instantiated {} ({guid})", instance.info.model_identifier));
+        instance
+    }
+
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    pub fn info(&self) -> &ModelInfo {
+        &self.info
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Logs `message` in `category` if logging is on for it; errors are always logged.
+    pub fn log(&self, category: Category, message: &str) {
+        let (status, name) = match category {
+            Category::Error => (Status::Error, "logStatusError"),
+            Category::Warning => (Status::Warning, "logStatusWarning"),
+            Category::Events => (Status::Ok, "logEvents"),
+            Category::All => (Status::Ok, "logAll"),
+        };
+        let enabled = self.logging_on && self.categories[category as usize];
+        if enabled || category == Category::Error {
+            self.logger.log(status, name, message);
+        }
+    }
+
+    /// Logs an error and returns `Err(())`.
+    pub fn fail<T>(&self, message: &str) -> Logged<T> {
+        self.log(Category::Error, message);
+        Err(())
+    }
+
+    /// Checks that `call` (named `function` in the message) is allowed now.
+    pub fn check(&self, call: Call, function: &str) -> Logged<()> {
+        if call.allowed_in(self.state) {
+            self.log(Category::All, function);
+            return Ok(());
+        }
+        self.fail(&format!("{function}: not allowed in state {:?}", self.state))
+    }
+
+    /// Marks the instance as broken beyond repair (after a caught panic).
+    pub fn set_fatal(&mut self) {
+        self.state = State::Fatal;
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Logged<()> {
+        self.check(Call::SetDebugLogging, "fmi2SetDebugLogging")?;
+        let mut chosen = [categories.is_empty(); 4];
+        for c in categories {
+            match super::info::LOG_CATEGORIES.iter().position(|(name, _)| name == c) {
+                Some(i) => chosen[i] = true,
+                None => {
+                    let known = super::info::LOG_CATEGORIES.map(|(n, _)| n).join(", ");
+                    return self.fail(&format!("fmi2SetDebugLogging: unknown log category `{c}`; the categories are {known}"));
+                }
+            }
+        }
+        self.logging_on = on;
+        self.categories = chosen;
+        Ok(())
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Logged<()> {
+        self.check(Call::SetupExperiment, "fmi2SetupExperiment")?;
+        if !start.is_finite() || stop.is_some_and(|s| !s.is_finite() || s < start) {
+            return self.fail(&format!("fmi2SetupExperiment: startTime {start} and stopTime {stop:?} must be finite with stop >= start"));
+        }
+        self.time = start;
+        self.stop_time = stop;
+        Ok(())
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Logged<()> {
+        self.check(Call::EnterInitializationMode, "fmi2EnterInitializationMode")?;
+        self.state = State::InitializationMode;
+        self.outputs_stale = true;
+        self.log(Category::Events, "entered initialization mode");
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Logged<()> {
+        self.check(Call::ExitInitializationMode, "fmi2ExitInitializationMode")?;
+        if let Err(e) = self.model.initialize(&self.values, self.time) {
+            return self.fail(&format!("fmi2ExitInitializationMode: {e}"));
+        }
+        self.model.update_outputs(&mut self.values);
+        self.outputs_stale = false;
+        self.state = State::StepComplete;
+        self.log(Category::Events, "initialized");
+        Ok(())
+    }
+
+    pub fn terminate(&mut self) -> Logged<()> {
+        self.check(Call::Terminate, "fmi2Terminate")?;
+        self.state = State::Terminated;
+        self.log(Category::Events, "terminated");
+        Ok(())
+    }
+
+    /// Back to `Instantiated` with start values, as after `fmi2Instantiate`.
+    pub fn reset(&mut self) -> Logged<()> {
+        self.check(Call::Reset, "fmi2Reset")?;
+        self.values = start_values(&self.info);
+        self.state = State::Instantiated;
+        self.outputs_stale = true;
+        self.log(Category::Events, "reset");
+        Ok(())
+    }
+
+    /// Values of `vrs`, outputs brought up to date with the inputs first.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Logged<()> {
+        self.check(Call::GetValues, "fmi2GetReal")?;
+        if self.state == State::InitializationMode && self.outputs_stale {
+            if let Err(e) = self.model.initialize(&self.values, self.time) {
+                return self.fail(&format!("fmi2GetReal: {e}"));
+            }
+        }
+        if self.outputs_stale && self.state != State::Error {
+            self.model.update_outputs(&mut self.values);
+            self.outputs_stale = false;
+        }
+        for (i, &vr) in vrs.iter().enumerate() {
+            out[i] = match self.values.get(vr as usize) {
+                Some(&v) => v,
+                None => return self.fail(&format!("fmi2GetReal: no variable has value reference {vr}")),
+            };
+        }
+        Ok(())
+    }
+
+    /// Sets `vrs` to `values`, after checking each one may be set now and is a finite number.
+    /// Nothing is changed if any one is refused.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Logged<()> {
+        self.check(Call::SetValues, "fmi2SetReal")?;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.check_settable(vr, value)?;
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            self.values[vr as usize] = value;
+        }
+        self.outputs_stale = true;
+        Ok(())
+    }
+
+    fn check_settable(&self, vr: u32, value: f64) -> Logged<()> {
+        let Some(var) = self.info.variables.get(vr as usize) else {
+            return self.fail(&format!("fmi2SetReal: no variable has value reference {vr}"));
+        };
+        let name = &var.name;
+        let refused = match (var.causality, var.variability, self.state) {
+            (Causality::Input, _, _) => None,
+            (Causality::Parameter, Variability::Fixed, State::Instantiated | State::InitializationMode) => None,
+            (Causality::Parameter, Variability::Tunable, _) => None,
+            (Causality::Parameter, Variability::Fixed, s) => {
+                Some(format!("`{name}` is a fixed parameter; set it before fmi2ExitInitializationMode, not in state {s:?}"))
+            }
+            (c, _, _) => Some(format!("`{name}` has causality {}; only inputs and parameters can be set", c.as_str())),
+        };
+        if let Some(reason) = refused {
+            return self.fail(&format!("fmi2SetReal: {reason}"));
+        }
+        if !value.is_finite() {
+            return self.fail(&format!("fmi2SetReal: `{name}` = {value}; give a finite number"));
+        }
+        if let Some(min) = var.min.filter(|&min| value < min) {
+            return self.fail(&format!("fmi2SetReal: `{name}` = {value} is below its minimum {min}"));
+        }
+        Ok(())
+    }
+
+    /// Advances by `h` from `t`, which must be the instance's current time.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Logged<()> {
+        self.check(Call::DoStep, "fmi2DoStep")?;
+        if !(h.is_finite() && h > 0.0) {
+            return self.fail(&format!("fmi2DoStep: communicationStepSize = {h}; it must be a finite number > 0"));
+        }
+        let tolerance = 1e-9 * self.time.abs().max(1.0);
+        if !t.is_finite() || (t - self.time).abs() > tolerance {
+            return self.fail(&format!(
+                "fmi2DoStep: currentCommunicationPoint = {t} but the FMU is at t = {}; steps must follow on",
+                self.time
+            ));
+        }
+        if let Some(stop) = self.stop_time.filter(|&stop| t + h > stop + tolerance) {
+            return self.fail(&format!("fmi2DoStep: the step to t = {} passes stopTime = {stop}", t + h));
+        }
+        match self.model.do_step(&mut self.values, self.time, h) {
+            Ok(()) => {
+                self.time = t + h;
+                self.outputs_stale = false;
+                Ok(())
+            }
+            Err(e) => {
+                self.state = State::Error;
+                self.fail(&format!("fmi2DoStep at t = {t}: {e}; reset the instance or restore a saved FMU state"))
+            }
+        }
+    }
+
+    /// `fmi2GetStatus` kinds answered: the last successful time and whether the slave terminated.
+    pub fn last_successful_time(&self) -> Logged<f64> {
+        self.check(Call::GetStatus, "fmi2GetRealStatus")?;
+        Ok(self.time)
+    }
+
+    /// Saves the whole state; returns the handle the host gets as `fmi2FMUstate`.
+    pub fn get_fmu_state(&mut self) -> Logged<u64> {
+        self.check(Call::FmuState, "fmi2GetFMUstate")?;
+        let handle = self.next_snapshot;
+        self.next_snapshot += 1;
+        let snapshot = Snapshot { time: self.time, state: self.state, values: self.values.clone(), model: self.model.state() };
+        self.snapshots.insert(handle, snapshot);
+        self.log(Category::Events, &format!("saved FMU state {handle} at t = {}", self.time));
+        Ok(handle)
+    }
+
+    /// Overwrites a saved state with the present one (`fmi2GetFMUstate` on an existing handle).
+    pub fn update_fmu_state(&mut self, handle: u64) -> Logged<()> {
+        self.check(Call::FmuState, "fmi2GetFMUstate")?;
+        let snapshot = Snapshot { time: self.time, state: self.state, values: self.values.clone(), model: self.model.state() };
+        match self.snapshots.get_mut(&handle) {
+            Some(slot) => {
+                *slot = snapshot;
+                Ok(())
+            }
+            None => self.fail(&format!("fmi2GetFMUstate: FMU state {handle} was not created by this instance")),
+        }
+    }
+
+    pub fn set_fmu_state(&mut self, handle: u64) -> Logged<()> {
+        self.check(Call::FmuState, "fmi2SetFMUstate")?;
+        let Some(s) = self.snapshots.get(&handle).cloned() else {
+            return self.fail(&format!("fmi2SetFMUstate: FMU state {handle} was not created by this instance"));
+        };
+        self.restore(&s, "fmi2SetFMUstate")
+    }
+
+    fn restore(&mut self, s: &Snapshot, function: &str) -> Logged<()> {
+        if self.model.initialize(&s.values, s.time).and_then(|()| self.model.set_state(&s.model)).is_err() {
+            return self.fail(&format!("{function}: the saved state does not fit this model"));
+        }
+        self.time = s.time;
+        self.state = s.state;
+        self.values = s.values.clone();
+        self.outputs_stale = true;
+        self.log(Category::Events, &format!("restored FMU state at t = {}", s.time));
+        Ok(())
+    }
+
+    pub fn free_fmu_state(&mut self, handle: u64) -> Logged<()> {
+        self.check(Call::FmuState, "fmi2FreeFMUstate")?;
+        match self.snapshots.remove(&handle) {
+            Some(_) => Ok(()),
+            None => self.fail(&format!("fmi2FreeFMUstate: FMU state {handle} was not created by this instance")),
+        }
+    }
+
+    /// The byte form of a saved state: magic and version, a hash of the GUID (so a buffer of
+    /// another FMU is refused), the lengths, the numbers, and an FNV checksum of all before it.
+    pub fn serialize_fmu_state(&self, handle: u64) -> Logged<Vec<u8>> {
+        self.check(Call::FmuState, "fmi2SerializeFMUstate")?;
+        let Some(s) = self.snapshots.get(&handle) else {
+            return self.fail(&format!("fmi2SerializeFMUstate: FMU state {handle} was not created by this instance"));
+        };
+        let mut b = Vec::with_capacity(64 + 8 * (s.values.len() + s.model.len()));
+        b.extend_from_slice(SNAPSHOT_MAGIC);
+        b.extend_from_slice(&self.guid_hash().to_le_bytes());
+        b.push(state_code(s.state));
+        b.extend_from_slice(&(s.values.len() as u32).to_le_bytes());
+        b.extend_from_slice(&(s.model.len() as u32).to_le_bytes());
+        for x in std::iter::once(&s.time).chain(&s.values).chain(&s.model) {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        let checksum = super::info::fnv1a_128(&b) as u64;
+        b.extend_from_slice(&checksum.to_le_bytes());
+        Ok(b)
+    }
+
+    /// Reads what [`Instance::serialize_fmu_state`] wrote into a new saved state.
+    pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Logged<u64> {
+        self.check(Call::FmuState, "fmi2DeSerializeFMUstate")?;
+        let snapshot = match self.parse_snapshot(bytes) {
+            Ok(s) => s,
+            Err(why) => return self.fail(&format!("fmi2DeSerializeFMUstate: refused: {why}")),
+        };
+        let handle = self.next_snapshot;
+        self.next_snapshot += 1;
+        self.snapshots.insert(handle, snapshot);
+        Ok(handle)
+    }
+
+    fn parse_snapshot(&self, b: &[u8]) -> Result<Snapshot, String> {
+        const HEAD: usize = 8 + 8 + 1 + 4 + 4;
+        if b.len() < HEAD + 16 || &b[..8] != SNAPSHOT_MAGIC {
+            return Err("not an FMU state of this project (bad magic or too short)".into());
+        }
+        let (body, tail) = b.split_at(b.len() - 8);
+        if super::info::fnv1a_128(body) as u64 != u64::from_le_bytes(tail.try_into().expect("8 bytes")) {
+            return Err("checksum mismatch: the buffer is corrupted".into());
+        }
+        if u64::from_le_bytes(b[8..16].try_into().expect("8 bytes")) != self.guid_hash() {
+            return Err(format!("the buffer was saved by another FMU (not {})", self.info.guid()));
+        }
+        let state = code_state(b[16]).ok_or("unknown FMI state code")?;
+        let nv = u32::from_le_bytes(b[17..21].try_into().expect("4 bytes")) as usize;
+        let nm = u32::from_le_bytes(b[21..25].try_into().expect("4 bytes")) as usize;
+        if nv != self.values.len() || body.len() != HEAD + 8 * (1 + nv + nm) {
+            return Err("lengths do not match this model".into());
+        }
+        let numbers: Vec<f64> =
+            body[HEAD..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+        Ok(Snapshot { time: numbers[0], state, values: numbers[1..1 + nv].to_vec(), model: numbers[1 + nv..].to_vec() })
+    }
+
+    fn guid_hash(&self) -> u64 {
+        super::info::fnv1a_128(self.info.guid().as_bytes()) as u64
+    }
+}
+
+fn start_values(info: &ModelInfo) -> Vec<f64> {
+    info.variables.iter().map(|v| v.start.unwrap_or(0.0)).collect()
+}
+
+const STATES: [State; 7] = [
+    State::Instantiated,
+    State::InitializationMode,
+    State::StepComplete,
+    State::StepFailed,
+    State::Terminated,
+    State::Error,
+    State::Fatal,
+];
+
+fn state_code(s: State) -> u8 {
+    STATES.iter().position(|&x| x == s).expect("every state is listed") as u8
+}
+
+fn code_state(c: u8) -> Option<State> {
+    STATES.get(c as usize).copied()
+}

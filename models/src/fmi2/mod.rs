@@ -1,0 +1,18 @@
+//! FMI 2.0 co-simulation, written once for every FMU of the project (the Reference-FMUs way:
+//! each model small and alone, the plumbing shared).
+//!
+//! - [`info`]: what an FMU declares (variables, units, structure) and its GUID; the exporter
+//!   writes `modelDescription.xml` from it.
+//! - [`instance`]: the state machine, argument checks, logging, value storage, FMU state.
+//! - [`abi`]: the C functions, exported from a cdylib by [`crate::export_fmi2!`].
+//!
+//! The models themselves are in [`crate::fmu`].
+
+#[cfg(feature = "fmi")]
+pub mod abi;
+pub mod info;
+pub mod instance;
+
+/// The FMI 2.0 C types (from `fmi-sys`), for the exporting macro.
+#[cfg(feature = "fmi")]
+pub use fmi_sys::fmi2 as sys;

@@ -1,0 +1,74 @@
+//! `ActuatorLinear`: the paper's `G(s)` with its ten parameters, integrated exactly over each
+//! communication step with the voltage held (zero-order hold), so the result does not depend on
+//! the step size. The output is the force deviation from the operating point the linearisation
+//! is taken at.
+
+use crate::actuator::{Actuator, Param};
+use crate::fmi2::info::{DefaultExperiment, Dependency, ModelInfo, Variable};
+use crate::fmi2::instance::Model;
+use crate::ss::Stepper;
+
+const V: usize = 0;
+const F: usize = 1;
+const X: usize = 2;
+const FIRST_PARAM: usize = 3;
+
+/// The model description, parameters starting at the actuator's nominal values.
+pub fn info(actuator: &Actuator) -> ModelInfo {
+    let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
+    let mut variables = vec![
+        Variable::input("V", "V", 0.01, "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)"),
+        Variable::output("F", "N", "contact force"),
+        Variable::output("x", "m", "piston displacement, F/ke"),
+    ];
+    variables.extend(super::plant_parameters(&actuator.nominal()));
+    ModelInfo {
+        model_name: "ActuatorLinear",
+        model_identifier: "ActuatorLinear",
+        description: "Linearised hydraulic force actuator G(s) = ksp/(tau s + 1) Ks ke (Ai + Ao) / \
+                      ((Kp + C s)(ma s^2 + d s + ke) + (Ai^2 + Ao^2) s), voltage V to force F"
+            .into(),
+        variables,
+        // From the zero state both outputs are 0 at initialization, whatever the parameters.
+        outputs: [F, X].map(state_only).to_vec(),
+        initial_unknowns: [F, X].map(state_only).to_vec(),
+        default_experiment: DefaultExperiment { start: 0.0, stop: 5.0, step: 1e-3 },
+    }
+}
+
+/// The running model: `G(s)` realised in state space.
+#[derive(Default)]
+pub struct ActuatorLinear {
+    stepper: Option<Stepper>,
+}
+
+impl Model for ActuatorLinear {
+    fn initialize(&mut self, values: &[f64], _t: f64) -> Result<(), String> {
+        let plant = super::plant_from_values(values, FIRST_PARAM)?;
+        self.stepper = Some(Stepper::new(plant.ss()));
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, values: &mut [f64]) {
+        if let Some(s) = &self.stepper {
+            values[F] = s.output(&[values[V]])[0];
+            values[X] = values[F] / values[FIRST_PARAM + Param::Ke.index()];
+        }
+    }
+
+    fn do_step(&mut self, values: &mut [f64], _t: f64, h: f64) -> Result<(), String> {
+        let s = self.stepper.as_mut().ok_or("not initialized")?;
+        s.advance(&[values[V]], h).map_err(|e| e.to_string())?;
+        self.update_outputs(values);
+        Ok(())
+    }
+
+    fn state(&self) -> Vec<f64> {
+        self.stepper.as_ref().map(|s| s.state().to_vec()).unwrap_or_default()
+    }
+
+    fn set_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let s = self.stepper.as_mut().ok_or("not initialized")?;
+        s.set_state(state).map_err(|e| e.to_string())
+    }
+}

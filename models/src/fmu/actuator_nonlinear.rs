@@ -1,0 +1,160 @@
+//! `ActuatorNonlinear`: the nonlinear actuator of [`crate::nonlinear`] (valve lag with
+//! saturation and dead band, square-root orifices, chambers with bulk modulus, leakage,
+//! mechanics, pressure limits), integrated with error control inside each communication step.
+//!
+//! It starts at its operating point (valve at null, both chambers at mid pressure, the
+//! environment preloaded by `F0`). `F` is the force deviation from that point, so that the
+//! FMU plugs into the same loop as `ActuatorLinear`; `F_contact` is the total contact force.
+
+use crate::actuator::Actuator;
+use crate::fmi2::info::{Causality, DefaultExperiment, Dependency, Initial, ModelInfo, Variability, Variable};
+use crate::fmi2::instance::Model;
+use crate::nonlinear::{NonlinearActuator, NonlinearParams, State};
+
+const V: usize = 0;
+const F: usize = 1;
+const X: usize = 2;
+const XSP: usize = 3;
+const PI: usize = 4;
+const PO: usize = 5;
+const F_CONTACT: usize = 6;
+const F0: usize = 7;
+const FIRST_PARAM: usize = 8;
+const FIRST_EXTRA: usize = FIRST_PARAM + 10;
+
+/// The physical extras beyond Table 1, in the order of [`extras_of`]: name, unit, description.
+const EXTRAS: [(&str, Option<&str>, &str); 10] = [
+    ("Ps", Some("Pa"), "supply pressure, absolute"),
+    ("Pr", Some("Pa"), "return pressure, absolute"),
+    ("rho", Some("kg/m^3"), "oil density"),
+    ("beta", Some("Pa"), "effective bulk modulus (oil, hoses, entrained air)"),
+    ("Cd", None, "orifice discharge coefficient"),
+    ("V_max", Some("V"), "valve input saturation"),
+    ("xdb", Some("m"), "spool dead band, half width"),
+    ("p_min", Some("Pa"), "lowest chamber pressure (cavitation floor), absolute"),
+    ("p_max", Some("Pa"), "highest chamber pressure (relief setting), absolute"),
+    ("dp_lam", Some("Pa"), "pressure drop below which the orifice law turns laminar"),
+];
+
+fn extras_of(p: &NonlinearParams) -> [f64; 10] {
+    [p.ps, p.pr, p.rho, p.beta, p.cd, p.v_max, p.xdb, p.p_min, p.p_max, p.dp_lam]
+}
+
+/// The model description, parameters starting at the actuator's nominal values and the
+/// extras at [`NonlinearParams::from_linear`]'s defaults.
+pub fn info(actuator: &Actuator) -> ModelInfo {
+    let defaults = NonlinearParams::from_linear(&actuator.nominal());
+    let mut variables = vec![
+        Variable::input("V", "V", 0.01, "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)"),
+        Variable::output("F", "N", "contact force minus the operating-point preload F0"),
+        Variable::output("x", "m", "piston position from the environment contact point"),
+        Variable::output("xsp", "m", "valve spool position"),
+        Variable::output("Pi", "Pa", "blind-side chamber pressure, absolute"),
+        Variable::output("Po", "Pa", "rod-side chamber pressure, absolute"),
+        Variable::output("F_contact", "N", "total contact force ke x"),
+        Variable {
+            name: "F0".into(),
+            description: "contact force at the operating point, (Ai - Ao)(Ps + Pr)/2".into(),
+            causality: Causality::CalculatedParameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Calculated),
+            unit: Some("N"),
+            start: None,
+            min: None,
+            max: None,
+        },
+    ];
+    variables.extend(super::plant_parameters(&actuator.nominal()));
+    for ((name, unit, description), value) in EXTRAS.iter().zip(extras_of(&defaults)) {
+        variables.push(Variable::parameter(*name, *unit, value, *description));
+    }
+    let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
+    // At initialization the operating point follows from every parameter.
+    let on_parameters = |vr: usize| Dependency { vr: vr as u32, depends_on: None };
+    ModelInfo {
+        model_name: "ActuatorNonlinear",
+        model_identifier: "ActuatorNonlinear",
+        description: "Nonlinear hydraulic force actuator: valve lag with saturation and dead band, square-root \
+                      orifices, chamber compliance, leakage, piston and environment mechanics, pressure limits"
+            .into(),
+        variables,
+        outputs: [F, X, XSP, PI, PO, F_CONTACT].map(state_only).to_vec(),
+        initial_unknowns: [F, X, XSP, PI, PO, F_CONTACT, F0].map(on_parameters).to_vec(),
+        default_experiment: DefaultExperiment { start: 0.0, stop: 5.0, step: 1e-3 },
+    }
+}
+
+/// The running model.
+#[derive(Default)]
+pub struct ActuatorNonlinear {
+    actuator: Option<NonlinearActuator>,
+}
+
+fn params_from_values(values: &[f64]) -> Result<NonlinearParams, String> {
+    let plant = super::plant_from_values(values, FIRST_PARAM)?;
+    let e = &values[FIRST_EXTRA..FIRST_EXTRA + 10];
+    let p = NonlinearParams {
+        plant,
+        ps: e[0],
+        pr: e[1],
+        rho: e[2],
+        beta: e[3],
+        cd: e[4],
+        v_max: e[5],
+        xdb: e[6],
+        p_min: e[7],
+        p_max: e[8],
+        dp_lam: e[9],
+    };
+    p.validate().map_err(|e| e.to_string())?;
+    Ok(p)
+}
+
+impl Model for ActuatorNonlinear {
+    fn initialize(&mut self, values: &[f64], t: f64) -> Result<(), String> {
+        let params = params_from_values(values)?;
+        let mut actuator = NonlinearActuator::new(params).map_err(|e| e.to_string())?;
+        actuator.set_time(t);
+        self.actuator = Some(actuator);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, values: &mut [f64]) {
+        if let Some(a) = &self.actuator {
+            values[F] = a.force_deviation();
+            values[X] = a.position();
+            values[XSP] = a.spool();
+            values[PI] = a.pressure_i();
+            values[PO] = a.pressure_o();
+            values[F_CONTACT] = a.force();
+            values[F0] = a.operating_point().force;
+        }
+    }
+
+    fn do_step(&mut self, values: &mut [f64], _t: f64, h: f64) -> Result<(), String> {
+        let a = self.actuator.as_mut().ok_or("not initialized")?;
+        a.step(values[V], h).map_err(|e| e.to_string())?;
+        self.update_outputs(values);
+        Ok(())
+    }
+
+    /// `[xsp, x, v, Pi, Po, time, next integrator step (0 = none)]`.
+    fn state(&self) -> Vec<f64> {
+        let Some(a) = &self.actuator else { return Vec::new() };
+        let mut s = a.state().to_vec();
+        s.extend([a.time(), a.next_step().unwrap_or(0.0)]);
+        s
+    }
+
+    fn set_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let a = self.actuator.as_mut().ok_or("not initialized")?;
+        let [xsp, x, v, pi, po, t, h] = state else {
+            return Err(format!("the nonlinear actuator has 7 state values, got {}", state.len()));
+        };
+        let s: State = [*xsp, *x, *v, *pi, *po];
+        a.set_state(s).map_err(|e| e.to_string())?;
+        a.set_time(*t);
+        a.set_next_step(Some(*h));
+        Ok(())
+    }
+}

@@ -1,0 +1,75 @@
+//! The models behind the three FMUs, each small and alone; the FMI plumbing they share is in
+//! [`crate::fmi2`].
+//!
+//! | FMU | module | resource it reads |
+//! |---|---|---|
+//! | `ActuatorLinear` | [`actuator_linear`] | `resources/plant.toml` (the plant file; nominal values become parameter start values) |
+//! | `ActuatorNonlinear` | [`actuator_nonlinear`] | `resources/plant.toml` |
+//! | `QftController` | [`qft_controller`] | `resources/design.json` (the design file) |
+//!
+//! The two plant FMUs share one binary: `fmi2Instantiate` picks the model whose GUID it is given.
+
+pub mod actuator_linear;
+pub mod actuator_nonlinear;
+pub mod qft_controller;
+
+use std::path::Path;
+
+use crate::actuator::{Actuator, Param, PlantParams};
+use crate::design::Design;
+use crate::fmi2::info::{ModelInfo, Variable};
+use crate::fmi2::instance::Model;
+
+/// Reads `resources/<file>` of an unpacked FMU.
+fn read_resource(folder: Option<&Path>, file: &str) -> Result<String, String> {
+    let folder = folder.ok_or(format!("no resource location given; this FMU needs resources/{file}"))?;
+    let path = folder.join(file);
+    std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// The ten Table-1 parameters as fixed FMU parameters starting at `p`.
+fn plant_parameters(p: &PlantParams) -> Vec<Variable> {
+    Param::ALL.iter().map(|&q| Variable::parameter(q.name(), Some(q.unit()), p.get(q), q.description())).collect()
+}
+
+/// The ten Table-1 parameters read back from `values[first..]`, each checked.
+fn plant_from_values(values: &[f64], first: usize) -> Result<PlantParams, String> {
+    let mut p = PlantParams([0.0; 10]);
+    for (i, &q) in Param::ALL.iter().enumerate() {
+        let v = q.check(q.name(), values[first + i]).map_err(|e| e.to_string())?;
+        p.set(q, v);
+    }
+    Ok(p)
+}
+
+/// The factory of the plant binary: `ActuatorLinear` or `ActuatorNonlinear`, by GUID.
+pub fn plant_factory(guid: &str, resources: Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String> {
+    let actuator = Actuator::from_toml_str(&read_resource(resources, "plant.toml")?).map_err(|e| e.to_string())?;
+    let (linear, nonlinear) = (actuator_linear::info(&actuator), actuator_nonlinear::info(&actuator));
+    if guid == linear.guid() {
+        Ok((linear, Box::new(actuator_linear::ActuatorLinear::default())))
+    } else if guid == nonlinear.guid() {
+        Ok((nonlinear, Box::new(actuator_nonlinear::ActuatorNonlinear::default())))
+    } else {
+        Err(format!(
+            "GUID {guid} is neither ActuatorLinear's {} nor ActuatorNonlinear's {} for this resources/plant.toml: \
+             modelDescription.xml and the binary come from different exports",
+            linear.guid(),
+            nonlinear.guid()
+        ))
+    }
+}
+
+/// The factory of the controller binary.
+pub fn controller_factory(guid: &str, resources: Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String> {
+    let design = Design::from_json(&read_resource(resources, "design.json")?).map_err(|e| e.to_string())?;
+    let info = qft_controller::info(&design);
+    if guid != info.guid() {
+        return Err(format!(
+            "GUID {guid} is not QftController's {} for this resources/design.json: modelDescription.xml and the \
+             binary come from different exports",
+            info.guid()
+        ));
+    }
+    Ok((info, Box::new(qft_controller::QftController::for_design(&design))))
+}

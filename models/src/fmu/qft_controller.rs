@@ -1,0 +1,133 @@
+//! `QftController`: prefilter `F` on the reference `r`, controller `K` on the error `F r - y`,
+//! output `u` saturated to `[u_min, u_max]` with anti-windup ([`crate::compensator`]).
+//!
+//! The design's coefficients (descending powers of `s`) are fixed parameters `K_num[i]`,
+//! `K_den[i]`, `F_num[i]`, `F_den[i]` (1-based), their start values written from the design
+//! file; an importer that sets them before initialization runs that design instead. `Ts = 0`
+//! runs continuously (integrated exactly each step); `Ts > 0` samples at that period.
+//! `u` depends directly on `r` and `y` (a biproper `K`); it follows the inputs as soon as they
+//! are set, so a master that orders by dependencies closes the loop without an extra delay.
+
+use crate::compensator::Compensator;
+use crate::design::Design;
+use crate::fmi2::info::{DefaultExperiment, Dependency, ModelInfo, Variable};
+use crate::fmi2::instance::Model;
+use crate::tf::Tf;
+
+const R: usize = 0;
+const Y: usize = 1;
+const U: usize = 2;
+const U_MIN: usize = 3;
+const U_MAX: usize = 4;
+const TS: usize = 5;
+const FIRST_COEFF: usize = 6;
+
+/// The four coefficient arrays in variable order.
+const ARRAYS: [&str; 4] = ["K_num", "K_den", "F_num", "F_den"];
+
+fn coefficient_arrays(d: &Design) -> [Vec<f64>; 4] {
+    [&d.controller.num, &d.controller.den, &d.prefilter.num, &d.prefilter.den].map(|p| p.coeffs().to_vec())
+}
+
+/// The model description for a design.
+pub fn info(design: &Design) -> ModelInfo {
+    let mut variables = vec![
+        Variable::input("r", "N", 1000.0, "force reference (the start value makes a plain run show the open-loop control effort)"),
+        Variable::input("y", "N", 0.0, "measured force"),
+        Variable::output("u", "V", "valve voltage, K (F r - y) saturated to [u_min, u_max]"),
+        Variable::parameter("u_min", Some("V"), -10.0, "lower output limit"),
+        Variable::parameter("u_max", Some("V"), 10.0, "upper output limit"),
+        Variable::parameter("Ts", Some("s"), 0.0, "sample time; 0 runs the compensator in continuous time").with_min(0.0),
+    ];
+    for (name, coeffs) in ARRAYS.iter().zip(coefficient_arrays(design)) {
+        let n = coeffs.len();
+        for (i, c) in coeffs.iter().enumerate() {
+            let what = if name.starts_with('K') { "controller K" } else { "prefilter F" };
+            let part = if name.ends_with("num") { "numerator" } else { "denominator" };
+            let description = format!("{what} {part}, coefficient of s^{}", n - 1 - i);
+            variables.push(Variable::parameter(format!("{name}[{}]", i + 1), None, *c, description));
+        }
+    }
+    let inputs = vec![R as u32, Y as u32];
+    ModelInfo {
+        model_name: "QftController",
+        model_identifier: "QftController",
+        description: "QFT force compensator: u = sat(K(s) (F(s) r - y)), with anti-windup".into(),
+        variables,
+        outputs: vec![Dependency { vr: U as u32, depends_on: Some(inputs) }],
+        // At initialization u also follows from the coefficients and limits.
+        initial_unknowns: vec![Dependency { vr: U as u32, depends_on: None }],
+        default_experiment: DefaultExperiment { start: 0.0, stop: 3.0, step: 1e-3 },
+    }
+}
+
+/// The running model.
+pub struct QftController {
+    compensator: Option<Compensator>,
+    /// Lengths of the four coefficient arrays, as the model description lays them out.
+    lengths: [usize; 4],
+    /// The time the instance is at (the compensator needs it in sampled mode).
+    t0: f64,
+}
+
+impl QftController {
+    fn tfs(&self, values: &[f64]) -> Result<(Tf, Tf), String> {
+        let mut at = FIRST_COEFF;
+        let mut arrays = Vec::new();
+        for &n in &self.lengths {
+            arrays.push(values[at..at + n].to_vec());
+            at += n;
+        }
+        let k = Tf::new(arrays[0].clone(), arrays[1].clone(), "controller K").map_err(|e| e.to_string())?;
+        let f = Tf::new(arrays[2].clone(), arrays[3].clone(), "prefilter F").map_err(|e| e.to_string())?;
+        Ok((k, f))
+    }
+
+    /// Binds the model to its description (the coefficient array lengths).
+    pub fn for_design(design: &Design) -> QftController {
+        QftController { compensator: None, lengths: coefficient_arrays(design).map(|a| a.len()), t0: 0.0 }
+    }
+}
+
+impl Model for QftController {
+    fn initialize(&mut self, values: &[f64], t: f64) -> Result<(), String> {
+        let (u_min, u_max, ts) = (values[U_MIN], values[U_MAX], values[TS]);
+        if u_min >= u_max {
+            return Err(format!("u_min = {u_min} V must be below u_max = {u_max} V"));
+        }
+        let (k, f) = self.tfs(values)?;
+        self.t0 = t;
+        let c = Compensator::new(&k, &f, u_min, u_max, ts, t).map_err(|e| e.to_string())?;
+        self.compensator = Some(c);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, values: &mut [f64]) {
+        if let Some(c) = &self.compensator {
+            values[U] = c.output(values[R], values[Y], self.t0);
+        }
+    }
+
+    fn do_step(&mut self, values: &mut [f64], t: f64, h: f64) -> Result<(), String> {
+        let c = self.compensator.as_mut().ok_or("not initialized")?;
+        c.step(values[R], values[Y], t, h).map_err(|e| e.to_string())?;
+        self.t0 = t + h;
+        values[U] = c.output(values[R], values[Y], self.t0);
+        Ok(())
+    }
+
+    /// The compensator's state followed by the current time.
+    fn state(&self) -> Vec<f64> {
+        let mut s = self.compensator.as_ref().map(Compensator::state).unwrap_or_default();
+        s.push(self.t0);
+        s
+    }
+
+    fn set_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let (t, rest) = state.split_last().ok_or("empty controller state")?;
+        let c = self.compensator.as_mut().ok_or("not initialized")?;
+        c.set_state(rest).map_err(|e| e.to_string())?;
+        self.t0 = *t;
+        Ok(())
+    }
+}
