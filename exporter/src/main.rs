@@ -3,6 +3,7 @@
 //! Every file or flag error ends with exit status 2 and one message naming the field.
 
 mod analyze;
+mod design_cmd;
 mod fmu;
 mod fmudoc;
 mod inputs;
@@ -24,6 +25,8 @@ struct Cli {
 enum Command {
     /// Robust analysis of a controller K and prefilter F over a plant set.
     Analyze(analyze::Args),
+    /// Design K and F automatically (templates, bounds, loop shaping, prefilter, verification).
+    Design(design_cmd::Args),
     /// Write parts of a design for other tools.
     #[command(subcommand)]
     Export(Export),
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args).map_err(|e| e.to_string()),
+        Command::Design(args) => design_cmd::run(&args).map_err(|e| e.to_string()),
         Command::Export(Export::Fmu(args)) => fmu::run(&args).map_err(|e| e.to_string()),
         Command::Step(args) => step::run(&args).map_err(|e| e.to_string()),
     };

@@ -15,7 +15,7 @@
 //! - `u` depends directly on `r` and `y` when `K` is biproper (the paper's `K` has 3.1e-3 V/N of
 //!   feedthrough): [`Compensator::output`] reflects inputs as soon as they are set.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 use crate::error::LtiError;
 use crate::ss::{Ss, Stepper};
@@ -62,10 +62,6 @@ impl Compensator {
         Ok(Compensator { stepper, nf, u_min, u_max, ts, held: 0.0f64.clamp(u_min, u_max), next_sample: t0 })
     }
 
-    fn unsaturated(&self, x: &DVector<f64>, r: f64, y: f64) -> f64 {
-        let ss = self.stepper.system();
-        (&ss.c * x)[0] + ss.d[(0, 0)] * r + ss.d[(0, 1)] * y
-    }
 
     fn saturate(&self, u: f64) -> f64 {
         u.clamp(self.u_min, self.u_max)
@@ -81,8 +77,7 @@ impl Compensator {
         if self.ts > 0.0 && !self.sample_due(t) {
             return self.held;
         }
-        let x = DVector::from_column_slice(self.stepper.state());
-        self.saturate(self.unsaturated(&x, r, y))
+        self.saturate(self.stepper.output(&[r, y]))
     }
 
     /// Advances from `t` to `t + h` with `r` and `y` held.
@@ -100,14 +95,14 @@ impl Compensator {
 
     /// One exact step of the states, with conditional integration while saturated.
     fn advance(&mut self, r: f64, y: f64, h: f64) -> Result<(), LtiError> {
-        let x = DVector::from_column_slice(self.stepper.state());
-        let mut next = self.stepper.peek(&[r, y], h)?;
-        let (now, then) = (self.unsaturated(&x, r, y), self.unsaturated(&next, r, y));
-        let winding_up = (now > self.u_max && then > now) || (now < self.u_min && then < now);
-        if winding_up {
-            next.rows_mut(self.nf, x.len() - self.nf).copy_from(&x.rows(self.nf, x.len() - self.nf));
+        self.stepper.propose(&[r, y], h)?;
+        let now = self.stepper.output(&[r, y]);
+        let then = self.stepper.output_at(self.stepper.proposed(), &[r, y]);
+        if (now > self.u_max && then > now) || (now < self.u_min && then < now) {
+            self.stepper.keep(self.nf..self.stepper.state().len());
         }
-        self.stepper.set_state(next.as_slice())
+        self.stepper.accept();
+        Ok(())
     }
 
     /// Internal state for save/restore: the states, the held output, the next sample time.

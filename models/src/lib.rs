@@ -54,6 +54,7 @@ pub mod nonlinear;
 pub mod ode;
 pub mod poly;
 pub mod prefilter;
+pub mod qft;
 pub mod shaping;
 pub mod specs;
 pub mod ss;

@@ -108,19 +108,22 @@ impl DiscreteSs {
 
 /// Steps a state-space system through time with the input held over each step, integrated
 /// exactly (ZOH). The discretisation is cached for the last step size, so a co-simulation that
-/// steps at a constant rate pays for the matrix exponential once.
+/// steps at a constant rate pays for the matrix exponential once, and a step allocates nothing.
+///
+/// A step is proposed, inspected if need be ([`Stepper::proposed_mut`]), then accepted.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stepper {
     ss: Ss,
-    x: DVector<f64>,
-    cache: Option<(f64, DMatrix<f64>, DMatrix<f64>)>,
+    x: Vec<f64>,
+    next: Vec<f64>,
+    cache: Option<(f64, DiscreteSs)>,
 }
 
 impl Stepper {
     /// At the zero state.
     pub fn new(ss: Ss) -> Stepper {
-        let x = DVector::zeros(ss.order());
-        Stepper { ss, x, cache: None }
+        let n = ss.order();
+        Stepper { ss, x: vec![0.0; n], next: vec![0.0; n], cache: None }
     }
 
     pub fn system(&self) -> &Ss {
@@ -128,7 +131,7 @@ impl Stepper {
     }
 
     pub fn state(&self) -> &[f64] {
-        self.x.as_slice()
+        &self.x
     }
 
     /// Replaces the state; fails on a wrong length.
@@ -140,24 +143,50 @@ impl Stepper {
         Ok(())
     }
 
-    /// Output `C x + D u` for the input `u` (one value per input).
-    pub fn output(&self, u: &[f64]) -> DVector<f64> {
-        &self.ss.c * &self.x + &self.ss.d * DVector::from_column_slice(u)
+    /// First output `C x + D u` at state `x` for the input `u` (one value per input).
+    pub fn output_at(&self, x: &[f64], u: &[f64]) -> f64 {
+        let (c, d) = (&self.ss.c, &self.ss.d);
+        x.iter().enumerate().map(|(j, xj)| c[(0, j)] * xj).sum::<f64>()
+            + u.iter().enumerate().map(|(k, uk)| d[(0, k)] * uk).sum::<f64>()
     }
 
-    /// The state the system would reach after `dt` with `u` held, without moving there.
-    pub fn peek(&mut self, u: &[f64], dt: f64) -> Result<DVector<f64>, LtiError> {
-        if self.cache.as_ref().is_none_or(|(h, _, _)| *h != dt) {
-            let d = self.ss.c2d(dt)?;
-            self.cache = Some((dt, d.a, d.b));
+    /// First output at the current state.
+    pub fn output(&self, u: &[f64]) -> f64 {
+        self.output_at(&self.x, u)
+    }
+
+    /// Computes the state reached after `dt` with `u` held, without moving there.
+    pub fn propose(&mut self, u: &[f64], dt: f64) -> Result<(), LtiError> {
+        if self.cache.as_ref().is_none_or(|(h, _)| *h != dt) {
+            self.cache = Some((dt, self.ss.c2d(dt)?));
         }
-        let (_, ad, bd) = self.cache.as_ref().expect("filled above");
-        Ok(ad * &self.x + bd * DVector::from_column_slice(u))
+        let (_, d) = self.cache.as_ref().expect("filled above");
+        for (i, next) in self.next.iter_mut().enumerate() {
+            *next = self.x.iter().enumerate().map(|(j, xj)| d.a[(i, j)] * xj).sum::<f64>()
+                + u.iter().enumerate().map(|(k, uk)| d.b[(i, k)] * uk).sum::<f64>();
+        }
+        Ok(())
+    }
+
+    /// The proposed state, to inspect before [`Stepper::accept`].
+    pub fn proposed(&self) -> &[f64] {
+        &self.next
+    }
+
+    /// Leaves the states in `range` where they are in the proposed step.
+    pub fn keep(&mut self, range: std::ops::Range<usize>) {
+        self.next[range.clone()].copy_from_slice(&self.x[range]);
+    }
+
+    /// Moves to the proposed state.
+    pub fn accept(&mut self) {
+        std::mem::swap(&mut self.x, &mut self.next);
     }
 
     /// Advances by `dt` seconds with `u` held.
     pub fn advance(&mut self, u: &[f64], dt: f64) -> Result<(), LtiError> {
-        self.x = self.peek(u, dt)?;
+        self.propose(u, dt)?;
+        self.accept();
         Ok(())
     }
 }
@@ -226,7 +255,7 @@ mod tests {
         for dt in [1e-3, 1e-3, 0.02, 3e-4, 0.1, 1e-3] {
             s.advance(&[1.0], dt).unwrap();
             t += dt;
-            assert!((s.output(&[1.0])[0] - (1.0 - (-t / tau).exp())).abs() < 1e-12, "t = {t}");
+            assert!((s.output(&[1.0]) - (1.0 - (-t / tau).exp())).abs() < 1e-12, "t = {t}");
         }
         assert!(s.set_state(&[0.0, 0.0]).is_err());
     }

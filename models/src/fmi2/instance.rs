@@ -500,3 +500,165 @@ fn state_code(s: State) -> u8 {
 fn code_state(c: u8) -> Option<State> {
     STATES.get(c as usize).copied()
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::{Arc, Mutex};
+
+    use super::*;
+    use crate::actuator::Actuator;
+    use crate::fmu::actuator_linear::{ActuatorLinear, info};
+
+    #[derive(Clone, Default)]
+    struct Recorder(Arc<Mutex<Vec<String>>>);
+
+    impl Logger for Recorder {
+        fn log(&self, status: Status, category: &str, message: &str) {
+            self.0.lock().unwrap().push(format!("{status:?} {category}: {message}"));
+        }
+    }
+
+    impl Recorder {
+        fn last(&self) -> String {
+            self.0.lock().unwrap().last().cloned().unwrap_or_default()
+        }
+    }
+
+    fn linear() -> (Instance, Recorder) {
+        let log = Recorder::default();
+        let i = Instance::new("p", info(&Actuator::paper()), Box::new(ActuatorLinear::default()), Box::new(log.clone()), false);
+        (i, log)
+    }
+
+    fn initialized() -> (Instance, Recorder) {
+        let (mut i, log) = linear();
+        i.setup_experiment(0.0, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        (i, log)
+    }
+
+    #[test]
+    fn calls_in_the_wrong_state_fail_and_say_which_call_and_state() {
+        let (mut i, log) = linear();
+        assert!(i.do_step(0.0, 1e-3).is_err());
+        assert!(log.last().contains("fmi2DoStep: not allowed in state Instantiated"), "{}", log.last());
+        assert!(i.get_real(&[1], &mut [0.0]).is_err());
+        assert!(i.exit_initialization_mode().is_err());
+        assert!(i.terminate().is_err());
+        assert_eq!(i.state(), State::Instantiated);
+    }
+
+    #[test]
+    fn the_allowed_state_table_follows_the_standard() {
+        use State::*;
+        assert!(Call::DoStep.allowed_in(StepComplete) && !Call::DoStep.allowed_in(StepFailed));
+        assert!(Call::SetValues.allowed_in(Instantiated) && !Call::SetValues.allowed_in(Terminated));
+        assert!(Call::GetValues.allowed_in(Error) && !Call::GetValues.allowed_in(Instantiated));
+        assert!(Call::Terminate.allowed_in(StepFailed) && !Call::Terminate.allowed_in(InitializationMode));
+        assert!(STATES.iter().all(|&s| !Call::CancelStep.allowed_in(s)));
+        assert!(STATES.iter().all(|&s| Call::Reset.allowed_in(s) == (s != Fatal)));
+    }
+
+    #[test]
+    fn values_are_checked_before_anything_is_set() {
+        let (mut i, log) = initialized();
+        let ke = i.info().vr("ke").unwrap();
+        assert!(i.set_real(&[0, ke], &[0.5, 1e5]).is_err());
+        assert!(log.last().contains("`ke` is a fixed parameter"), "{}", log.last());
+        // The valid first value was not applied either.
+        let mut v = [0.0];
+        i.get_real(&[0], &mut v).unwrap();
+        assert_eq!(v[0], 0.01);
+        assert!(i.set_real(&[0], &[f64::NAN]).is_err());
+        assert!(log.last().contains("`V` = NaN"), "{}", log.last());
+        assert!(i.set_real(&[1], &[1.0]).is_err());
+        assert!(log.last().contains("causality output"), "{}", log.last());
+        assert!(i.set_real(&[999], &[1.0]).is_err());
+    }
+
+    #[test]
+    fn step_size_and_communication_point_are_checked() {
+        let (mut i, log) = initialized();
+        for h in [0.0, -1e-3, f64::NAN] {
+            assert!(i.do_step(0.0, h).is_err());
+            assert!(log.last().contains("communicationStepSize"), "{}", log.last());
+        }
+        assert!(i.do_step(0.5, 1e-3).is_err());
+        assert!(log.last().contains("currentCommunicationPoint = 0.5"), "{}", log.last());
+        i.do_step(0.0, 1e-3).unwrap();
+        assert!((i.time() - 1e-3).abs() < 1e-15);
+        assert_eq!(i.state(), State::StepComplete);
+    }
+
+    #[test]
+    fn an_invalid_parameter_is_refused_at_initialization_naming_it() {
+        let (mut i, log) = linear();
+        let ma = i.info().vr("ma").unwrap();
+        i.set_real(&[ma], &[0.0]).unwrap();
+        i.enter_initialization_mode().unwrap();
+        assert!(i.exit_initialization_mode().is_err());
+        assert!(log.last().contains("`ma`") && log.last().contains("greater than 0"), "{}", log.last());
+        assert_eq!(i.state(), State::InitializationMode);
+        i.set_real(&[ma], &[20.0]).unwrap();
+        i.exit_initialization_mode().unwrap();
+    }
+
+    #[test]
+    fn fmu_state_round_trips_and_foreign_buffers_are_refused() {
+        let (mut i, log) = initialized();
+        let run = |i: &mut Instance, n: usize| -> Vec<f64> {
+            (0..n)
+                .map(|_| {
+                    let t = i.time();
+                    i.do_step(t, 1e-3).unwrap();
+                    let mut f = [0.0];
+                    i.get_real(&[1], &mut f).unwrap();
+                    f[0]
+                })
+                .collect()
+        };
+        run(&mut i, 100);
+        let saved = i.get_fmu_state().unwrap();
+        let first = run(&mut i, 50);
+        i.set_fmu_state(saved).unwrap();
+        assert_eq!(run(&mut i, 50), first);
+        let bytes = i.serialize_fmu_state(saved).unwrap();
+        let restored = i.deserialize_fmu_state(&bytes).unwrap();
+        i.set_fmu_state(restored).unwrap();
+        assert_eq!(run(&mut i, 50), first);
+        let mut corrupted = bytes.clone();
+        corrupted[40] ^= 1;
+        assert!(i.deserialize_fmu_state(&corrupted).is_err());
+        assert!(log.last().contains("checksum"), "{}", log.last());
+        assert!(i.deserialize_fmu_state(&bytes[..bytes.len() - 9]).is_err());
+        assert!(i.deserialize_fmu_state(b"not a state at all, not at all").is_err());
+        assert!(i.set_fmu_state(12345).is_err());
+        i.free_fmu_state(saved).unwrap();
+        assert!(i.free_fmu_state(saved).is_err());
+    }
+
+    #[test]
+    fn reset_returns_to_start_values() {
+        let (mut i, _) = initialized();
+        i.set_real(&[0], &[2.0]).unwrap();
+        i.do_step(0.0, 0.1).unwrap();
+        i.reset().unwrap();
+        assert_eq!(i.state(), State::Instantiated);
+        i.enter_initialization_mode().unwrap();
+        let mut v = [0.0; 2];
+        i.get_real(&[0, 1], &mut v).unwrap();
+        assert_eq!(v, [0.01, 0.0]);
+    }
+
+    #[test]
+    fn debug_logging_filters_categories_and_rejects_unknown_ones() {
+        let (mut i, log) = linear();
+        i.set_debug_logging(true, &["logEvents".into()]).unwrap();
+        i.setup_experiment(0.0, Some(1.0)).unwrap();
+        i.enter_initialization_mode().unwrap();
+        assert_eq!(log.last(), "Ok logEvents: entered initialization mode");
+        assert!(i.set_debug_logging(true, &["logNothing".into()]).is_err());
+        assert!(log.last().contains("unknown log category `logNothing`"));
+    }
+}

@@ -51,7 +51,7 @@ impl Model for ActuatorLinear {
 
     fn update_outputs(&mut self, values: &mut [f64]) {
         if let Some(s) = &self.stepper {
-            values[F] = s.output(&[values[V]])[0];
+            values[F] = s.output(&[values[V]]);
             values[X] = values[F] / values[FIRST_PARAM + Param::Ke.index()];
         }
     }

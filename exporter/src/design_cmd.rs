@@ -1,0 +1,206 @@
+//! `qft design`: the QFT design engine from the command line. Writes the design JSON only when
+//! the design has passed the engine's own robust analysis; an infeasible spec ends with exit
+//! status 1 and a message naming the frequency and the bound.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use models::qft::{self, Options, Outcome};
+use models::shaping::Structure;
+use models::tf::Tf;
+
+use crate::inputs::{InputError, PlantArgs, design};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Plant file (TOML, one table per parameter); default: the paper's actuator (Table 1).
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
+    /// Where to write the design JSON.
+    #[arg(long, value_name = "FILE.json", default_value = "design.json")]
+    out: PathBuf,
+    /// Grid points per parameter, all ten varied (3 = the paper's 3^10 plants).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    grid: usize,
+    /// Specs to design for: `paper` or a design JSON file whose `specs` are used.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    specs: String,
+    /// Robust stability bound on |L/(1+L)|, replacing the specs' M.
+    #[arg(long, value_name = "M")]
+    m: Option<f64>,
+    /// Controller structure: `pdd2` (the paper's, pole at 130 rad/s) or `pid`.
+    #[arg(long, value_name = "pdd2|pid", default_value = "pdd2")]
+    structure: String,
+    /// Prefilter order (raised automatically if no fit of that order exists).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    order: usize,
+    /// Print the summary as one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn flag(flag: &'static str, value: impl ToString, allowed: &'static str) -> InputError {
+    InputError::Flag { flag, value: value.to_string(), allowed }
+}
+
+pub fn run(args: &Args) -> Result<ExitCode, InputError> {
+    if !(1..=7).contains(&args.grid) {
+        return Err(flag("grid", args.grid, "give 1 to 7 points per parameter (3 is the paper's 3^10 grid)"));
+    }
+    if !(1..=8).contains(&args.order) {
+        return Err(flag("order", args.order, "give a prefilter order from 1 to 8"));
+    }
+    let structure = match args.structure.as_str() {
+        "pdd2" => Structure::PAPER,
+        "pid" => Structure::Pid,
+        other => return Err(flag("structure", other, "choose pdd2 or pid")),
+    };
+    let plant = PlantArgs { plant: args.plant.clone(), vary: String::new(), points: args.grid };
+    let actuator = plant.actuator()?;
+    let mut specs = design(&args.specs)?.specs;
+    if let Some(m) = args.m {
+        if !(m.is_finite() && m > 0.0) {
+            return Err(flag("m", m, "give a finite bound on |L/(1+L)| greater than 0 (the paper uses 1.4)"));
+        }
+        specs.m = m;
+    }
+    let options = Options { points: args.grid, structure, prefilter_order: args.order, ..Options::default() };
+    let outcome = match qft::design(&actuator, &specs, &options) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("qft: design failed: {e}");
+            return Ok(ExitCode::from(1));
+        }
+    };
+    std::fs::write(&args.out, outcome.design.to_json() + "\n").map_err(|e| {
+        InputError::Design(models::error::DesignError::Io { path: args.out.display().to_string(), message: e.to_string() })
+    })?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary_json(&outcome, &args.out)).expect("summary serialises"));
+    } else {
+        print!("{}", summary(&outcome, &args.out));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `c0 s^n + ... + cn`, readable.
+fn poly_text(c: &[f64]) -> String {
+    let n = c.len() - 1;
+    let terms: Vec<String> = c
+        .iter()
+        .enumerate()
+        .map(|(i, x)| match n - i {
+            0 => format!("{x:.6e}"),
+            1 => format!("{x:.6e} s"),
+            p => format!("{x:.6e} s^{p}"),
+        })
+        .collect();
+    terms.join(" + ")
+}
+
+fn tf_text(name: &str, t: &Tf) -> String {
+    format!("{name}(s) = ({}) / ({})\n", poly_text(t.num.coeffs()), poly_text(t.den.coeffs()))
+}
+
+fn roots_text(t: &Tf) -> String {
+    let fmt = |r: Vec<num_complex::Complex64>| {
+        r.iter()
+            .map(|z| if z.im.abs() < 1e-9 { format!("{:.4}", z.re) } else { format!("{:.4}{:+.4}j", z.re, z.im) })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "  zeros [{}], poles [{}]\n",
+        fmt(t.zeros().unwrap_or_default()),
+        fmt(t.poles().unwrap_or_default())
+    )
+}
+
+fn verdict(ok: bool) -> &'static str {
+    if ok { "met" } else { "NOT MET" }
+}
+
+/// The readable summary.
+fn summary(o: &Outcome, out: &std::path::Path) -> String {
+    let a = &o.analysis;
+    let [k1, k2, k3] = o.k;
+    let mut s = format!("QFT design over {} plants, {} dense frequencies; written to {}\n\n", o.plants, a.dense, out.display());
+    s += &format!("controller K(s) = ({k1:.6e} + {k2:.6e} s + {k3:.6e} s^2) Kf(s)\n");
+    s += &format!("  phase pair {:.3} deg at {} rad/s, {:.3} deg at {} rad/s\n", o.phases.0, o.pair.0, o.phases.1, o.pair.1);
+    s += &tf_text("  K", &o.design.controller);
+    s += &roots_text(&o.design.controller);
+    s += &format!("prefilter (order {}):\n", o.prefilter_order);
+    s += &tf_text("  F", &o.design.prefilter);
+    s += &roots_text(&o.design.prefilter);
+    let corrections: Vec<String> = o.corrections.iter().map(|(w, k)| format!("{w:.3} rad/s ({k:?})")).collect();
+    s += &format!(
+        "dense-grid corrections: {}\n\n",
+        if corrections.is_empty() { "none".into() } else { corrections.join(", ") }
+    );
+    s += "  w rad/s |  spread  allowed   margin | |FT|max    |Bu|   margin | |FT|min    |Bl|   margin\n";
+    s += "----------+---------------------------+--------------------------+-------------------------\n";
+    for i in 0..a.frequencies.len() {
+        s += &format!(
+            "{:>9} | {:>7.4}  {:>7.4}  {:>7.4} | {:>7.3}  {:>7.3}  {:>7.4} | {:>7.3}  {:>7.3}  {:>7.4}\n",
+            a.frequencies[i],
+            a.spread_db[i],
+            a.allowed_db[i],
+            a.allowed_db[i] - a.spread_db[i],
+            a.pf_max_db[i],
+            a.upper_db[i],
+            a.upper_db[i] - a.pf_max_db[i],
+            a.pf_min_db[i],
+            a.lower_db[i],
+            a.pf_min_db[i] - a.lower_db[i],
+        );
+    }
+    s += "  (dB; margin > 0 is met)\n\n";
+    s += &format!("tracking spread <= allowed        {}\n", verdict(a.tracking_met));
+    s += &format!("|FT| within [Bl, Bu]              {}\n", verdict(a.within_bounds));
+    s += &format!(
+        "|FT| within [Bl, Bu], dense grid  {} (worst margin {:.4} dB at {:.3} rad/s)\n",
+        verdict(o.dense_band_excess_db <= 0.0),
+        -o.dense_band_excess_db,
+        o.dense_band_frequency
+    );
+    s += &format!(
+        "worst |T| = {:.4} at {:.3} rad/s   {} (bound {}, margin {:.4})\n",
+        a.worst_m,
+        a.worst_m_frequency,
+        verdict(a.stability_met),
+        a.m_bound,
+        a.m_bound - a.worst_m
+    );
+    s += &format!("unstable closed loops             {}\n", a.unstable);
+    let rad_s = |w: Option<f64>| w.map_or("none".into(), |w| format!("{w:.3} rad/s"));
+    s += &format!("nominal crossover |G0 K| = 1      {}\n", rad_s(a.crossover_rad_s));
+    s += &format!("nominal bandwidth |T0| = -3 dB    {}\n\n", rad_s(a.bandwidth_rad_s));
+    let t = &o.timings;
+    s += &format!(
+        "time: templates {:.3} s, bounds {:.3} s, shaping {:.3} s, prefilter {:.3} s, verify {:.3} s, total {:.3} s\n",
+        t.templates,
+        t.bounds,
+        t.shaping,
+        t.prefilter,
+        t.verify,
+        t.total()
+    );
+    s
+}
+
+fn summary_json(o: &Outcome, out: &std::path::Path) -> serde_json::Value {
+    serde_json::json!({
+        "out": out.display().to_string(),
+        "k": o.k,
+        "phases": [o.phases.0, o.phases.1],
+        "pair": [o.pair.0, o.pair.1],
+        "controller": o.design.controller.to_data(),
+        "prefilter": o.design.prefilter.to_data(),
+        "prefilter_order": o.prefilter_order,
+        "corrections": o.corrections.iter().map(|(w, k)| serde_json::json!({"w": w, "bound": k})).collect::<Vec<_>>(),
+        "dense_band_excess_db": o.dense_band_excess_db,
+        "dense_band_frequency": o.dense_band_frequency,
+        "analysis": o.analysis,
+        "timings": o.timings,
+    })
+}

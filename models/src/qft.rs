@@ -1,0 +1,374 @@
+//! The QFT design engine: templates, bounds, loop shaping, prefilter and verification, with no
+//! manual step.
+//!
+//! 1. **Templates** ([`crate::templates`]) of the plant grid at the design frequencies and at
+//!    [`GUARD_FREQUENCIES`] log-spaced guard frequencies from the first design frequency to the
+//!    top of the dense grid (robust stability must hold at every frequency, not only at ten).
+//! 2. **Bounds** ([`crate::bounds`]): robust tracking at the design frequencies, robust stability
+//!    (and the optional sensitivity, input-disturbance and control-effort specs) at design and
+//!    guard frequencies. The tracking bounds ask for `(1 - reserve)` of the allowed spread, so
+//!    that the prefilter has a band of at least `reserve` times the allowed spread to fit in:
+//!    at 0.01 rad/s the whole allowed spread is 3e-5 dB.
+//! 3. **Loop shaping** ([`crate::shaping`]): the cheapest controller of the structure.
+//! 4. **Dense check and correction**: the loop is analysed over the whole plant grid
+//!    ([`crate::analysis::analyze`], the analysis `qft analyze` runs) on the dense grid. Where
+//!    `|L/(1+L)|` exceeds `M`, or where the closed-loop spread leaves the prefilter no band
+//!    (a dense frequency where the spread exceeds `(1 - reserve/2)` of the allowed), that
+//!    frequency gets its own template and bound and the loop is shaped again, until nothing is
+//!    violated (at most `max_corrections` times).
+//! 5. **Prefilter** ([`crate::prefilter`]): bands from the closed-loop extremes over the plant
+//!    grid at the design and dense frequencies, LP fit.
+//! 6. **Verify**: the full analysis of `K` and `F`; a design that misses any spec is an error,
+//!    never a result.
+
+use std::time::Instant;
+
+use crate::actuator::{Actuator, Param, grid};
+use crate::analysis::{Analysis, analyze, dense_grid};
+use crate::bounds::{Bound, BoundKind, Spec};
+use crate::design::Design;
+use crate::error::QftDesignError;
+use crate::prefilter::{self, Band};
+use crate::shaping::{self, Shaped, Structure};
+use crate::specs::Specs;
+use crate::templates::Template;
+use crate::tf::{Tf, logspace};
+
+/// Guard frequencies for robust stability, log-spaced from the first design frequency to the
+/// top of the dense grid.
+pub const GUARD_FREQUENCIES: usize = 40;
+
+/// Dense frequencies of the tracking and prefilter check (log-spaced over the dense range).
+pub const DENSE_TRACKING: usize = 300;
+
+/// Optional weights of the extra spec types, as transfer functions of frequency.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Weights {
+    /// `|1/(1+L)| <= |Ws(jw)|`.
+    pub sensitivity: Option<Tf>,
+    /// `|G/(1+L)| <= |Wd(jw)|`.
+    pub input_disturbance: Option<Tf>,
+    /// `|K/(1+L)| <= |Wu(jw)|`.
+    pub control_effort: Option<Tf>,
+}
+
+/// Settings of the engine; [`Options::default`] is the paper's procedure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Grid points per parameter (all ten vary).
+    pub points: usize,
+    pub structure: Structure,
+    /// Phase grid of the bounds and of the phase-pair search, degrees.
+    pub phase_step: f64,
+    /// Gain tolerance of the tracking bounds, dB.
+    pub gain_tol_db: f64,
+    /// Order of the prefilter (raised automatically up to `prefilter_order + 3` if infeasible).
+    pub prefilter_order: usize,
+    /// Dense frequencies of the stability check (0.01..1000 rad/s), as `qft analyze --dense`.
+    pub dense: usize,
+    /// Fraction of the allowed tracking spread left to the prefilter.
+    pub reserve: f64,
+    /// Frequencies of the phase pair; `None` picks them (see [`default_pair`]).
+    pub pair: Option<(f64, f64)>,
+    /// Corrections allowed after the first shaping; 0 shapes once with no dense check.
+    pub max_corrections: usize,
+    pub weights: Weights,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            points: 3,
+            structure: Structure::PAPER,
+            phase_step: 1.0,
+            gain_tol_db: 0.1,
+            prefilter_order: 3,
+            dense: 2000,
+            reserve: 0.2,
+            pair: None,
+            max_corrections: 30,
+            weights: Weights::default(),
+        }
+    }
+}
+
+/// Seconds spent in each stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Timings {
+    pub templates: f64,
+    pub bounds: f64,
+    pub shaping: f64,
+    pub prefilter: f64,
+    pub verify: f64,
+}
+
+impl Timings {
+    pub fn total(&self) -> f64 {
+        self.templates + self.bounds + self.shaping + self.prefilter + self.verify
+    }
+}
+
+/// What the engine produced.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub design: Design,
+    /// Numerator gains `(k1, k2, k3)`.
+    pub k: [f64; 3],
+    /// The phase pair the controller was found at, and its frequencies.
+    pub phases: (f64, f64),
+    pub pair: (f64, f64),
+    /// Frequencies the correction added, with the kind of bound added there.
+    pub corrections: Vec<(f64, BoundKind)>,
+    pub prefilter_order: usize,
+    /// The final analysis on the design frequencies and the dense grid.
+    pub analysis: Analysis,
+    /// The worst `|F T|` excess over `[|Bl|, |Bu|]` (dB, negative when met) on the dense
+    /// tracking grid, and where.
+    pub dense_band_excess_db: f64,
+    pub dense_band_frequency: f64,
+    pub timings: Timings,
+    pub plants: usize,
+}
+
+/// The phase-pair frequencies: the design frequencies nearest 1 rad/s and 50 rad/s in log
+/// distance, where the PDD2 numerator's phase is well spread for loops that cross over near
+/// 10-30 rad/s (two distinct frequencies in any case).
+pub fn default_pair(freqs: &[f64]) -> (f64, f64) {
+    let nearest = |target: f64, skip: Option<f64>| {
+        freqs
+            .iter()
+            .copied()
+            .filter(|&w| Some(w) != skip)
+            .min_by(|a, b| (a / target).ln().abs().total_cmp(&(b / target).ln().abs()))
+            .expect("two design frequencies")
+    };
+    let a = nearest(1.0, None);
+    (a, nearest(50.0, Some(a)))
+}
+
+fn check_options(specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
+    let bad = |field: &str, value: f64, allowed: &str| {
+        Err(QftDesignError::BadOption { field: field.into(), value, allowed: allowed.into() })
+    };
+    if specs.frequencies.len() < 2 {
+        return bad("frequencies", specs.frequencies.len() as f64, "at least 2 design frequencies");
+    }
+    if !(1..=7).contains(&o.points) {
+        return bad("points", o.points as f64, "1 to 7 points per parameter");
+    }
+    if !(o.phase_step > 0.0 && o.phase_step <= 10.0 && (360.0 / o.phase_step).fract() == 0.0) {
+        return bad("phase_step", o.phase_step, "a divisor of 360 degrees, at most 10");
+    }
+    if !(o.gain_tol_db > 0.0 && o.gain_tol_db <= 1.0) {
+        return bad("gain_tol_db", o.gain_tol_db, "in (0, 1] dB");
+    }
+    if !(1..=8).contains(&o.prefilter_order) {
+        return bad("prefilter_order", o.prefilter_order as f64, "1 to 8");
+    }
+    if o.dense < 2 {
+        return bad("dense", o.dense as f64, "at least 2 frequencies");
+    }
+    if !(o.reserve > 0.0 && o.reserve < 1.0) {
+        return bad("reserve", o.reserve, "in (0, 1)");
+    }
+    Ok(())
+}
+
+/// The single-plant specs at `w`: stability and any weighted spec.
+fn point_specs(specs: &Specs, weights: &Weights, w: f64) -> Vec<Spec> {
+    let mag = |t: &Option<Tf>| t.as_ref().map(|t| t.freqresp(w).norm());
+    let mut out = vec![Spec::Stability { m: specs.m }];
+    out.extend(mag(&weights.sensitivity).map(|ws| Spec::Sensitivity { ws }));
+    out.extend(mag(&weights.input_disturbance).map(|wd| Spec::InputDisturbance { wd }));
+    out.extend(mag(&weights.control_effort).map(|wu| Spec::ControlEffort { wu }));
+    out
+}
+
+/// The bounds of `specs` for `template`, failing on one that allows nothing at any phase.
+fn bounds_for(template: &Template, list: &[Spec], o: &Options) -> Result<Vec<Bound>, QftDesignError> {
+    list.iter()
+        .map(|&spec| {
+            let b = Bound::new(spec, template, o.phase_step, o.gain_tol_db);
+            if b.allowed.iter().all(Vec::is_empty) {
+                return Err(QftDesignError::EmptyBound { frequency: template.w, bound: b.kind });
+            }
+            Ok(b)
+        })
+        .collect()
+}
+
+/// The allowed tracking spread at `w`, dB.
+fn allowed_at(specs: &Specs, w: f64) -> f64 {
+    specs.upper.mag_db(w) - specs.lower.mag_db(w)
+}
+
+/// The design with controller `k`, prefilter `f` and the specs' frequencies replaced by `freqs`.
+fn with_frequencies(k: &Tf, f: &Tf, specs: &Specs, freqs: &[f64]) -> Design {
+    Design { controller: k.clone(), prefilter: f.clone(), specs: Specs { frequencies: freqs.to_vec(), ..specs.clone() } }
+}
+
+/// The first violation the dense check finds, as (frequency, kind, excess).
+fn dense_violation(
+    dense: &Analysis,
+    tracking: &Analysis,
+    specs: &Specs,
+    reserve: f64,
+) -> Option<(f64, BoundKind, f64)> {
+    if !dense.stability_met || dense.unstable > 0 {
+        return Some((dense.worst_m_frequency, BoundKind::Stability, crate::tf::db(dense.worst_m / specs.m)));
+    }
+    (0..tracking.frequencies.len())
+        .map(|i| (tracking.frequencies[i], tracking.spread_db[i] - (1.0 - 0.5 * reserve) * tracking.allowed_db[i]))
+        .filter(|&(_, excess)| excess > 0.0)
+        .max_by(|a, b| (a.1 / allowed_at(specs, a.0)).total_cmp(&(b.1 / allowed_at(specs, b.0))))
+        .map(|(w, excess)| (w, BoundKind::Tracking, excess))
+}
+
+/// Designs `K` and `F` for `actuator` to meet `specs`.
+pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
+    check_options(specs, o)?;
+    let mut time = Timings::default();
+    let clock = Instant::now();
+    let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
+    let nominal = actuator.nominal();
+    let freqs = &specs.frequencies;
+    let dense = dense_grid(o.dense);
+    let top = dense[dense.len() - 1];
+    let guards: Vec<f64> = logspace(freqs[0], top, GUARD_FREQUENCIES)
+        .into_iter()
+        .filter(|w| !freqs.iter().any(|f| (f / w - 1.0).abs() < 1e-9))
+        .collect();
+    let design_templates = Template::at(&plants, &nominal, freqs);
+    let guard_templates = Template::at(&plants, &nominal, &guards);
+    time.templates += clock.elapsed().as_secs_f64();
+
+    let clock = Instant::now();
+    let mut bounds = Vec::new();
+    for t in &design_templates {
+        let mut list = vec![Spec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, t.w) }];
+        list.extend(point_specs(specs, &o.weights, t.w));
+        bounds.extend(bounds_for(t, &list, o)?);
+    }
+    for t in &guard_templates {
+        bounds.extend(bounds_for(t, &point_specs(specs, &o.weights, t.w), o)?);
+    }
+    time.bounds += clock.elapsed().as_secs_f64();
+
+    let pair = o.pair.unwrap_or_else(|| default_pair(freqs));
+    let extra = Tf::gain(1.0);
+    let tracking_grid = logspace(freqs[0], top, DENSE_TRACKING);
+    let unity = Tf::gain(1.0);
+    let mut corrections = Vec::new();
+    let (shaped, dense_tracking) = loop {
+        let clock = Instant::now();
+        let shaped: Shaped = shaping::shape(o.structure, &extra, &nominal, &bounds, pair, o.phase_step)?;
+        time.shaping += clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        let full = analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), &dense);
+        let tracking =
+            analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, &tracking_grid), &dense[..2]);
+        time.verify += clock.elapsed().as_secs_f64();
+        let Some((w, kind, excess_db)) = dense_violation(&full, &tracking, specs, o.reserve) else {
+            break (shaped, tracking);
+        };
+        if corrections.len() >= o.max_corrections {
+            return Err(QftDesignError::NotConverged { iterations: corrections.len(), frequency: w, bound: kind, excess_db });
+        }
+        let clock = Instant::now();
+        let t = Template::new(&plants, &nominal, w);
+        time.templates += clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        let list = match kind {
+            BoundKind::Tracking => vec![Spec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, w) }],
+            _ => point_specs(specs, &o.weights, w),
+        };
+        bounds.extend(bounds_for(&t, &list, o)?);
+        time.bounds += clock.elapsed().as_secs_f64();
+        corrections.push((w, kind));
+    };
+
+    let clock = Instant::now();
+    let bands = |a: &Analysis| -> Vec<Band> {
+        (0..a.frequencies.len())
+            .map(|i| Band::new(a.frequencies[i], a.upper_db[i], a.lower_db[i], a.cl_max_db[i], a.cl_min_db[i]).shrunk(0.05))
+            .collect()
+    };
+    let first = analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), &dense[..2]);
+    let design_bands = bands(&first);
+    // Dense bands other than at the design frequencies themselves.
+    let dense_bands: Vec<Band> =
+        bands(&dense_tracking).into_iter().filter(|b| !freqs.iter().any(|f| (f / b.w - 1.0).abs() < 1e-9)).collect();
+    let fit = prefilter::fit(&design_bands, &dense_bands, o.prefilter_order, o.prefilter_order + 3)?;
+    time.prefilter += clock.elapsed().as_secs_f64();
+
+    let clock = Instant::now();
+    let result = Design { controller: shaped.controller.clone(), prefilter: fit.prefilter.clone(), specs: specs.clone() };
+    let analysis = analyze(&plants, &nominal, &result, &dense);
+    let on_dense = analyze(&plants, &nominal, &with_frequencies(&result.controller, &result.prefilter, specs, &tracking_grid), &dense[..2]);
+    time.verify += clock.elapsed().as_secs_f64();
+    let band_excess = |a: &Analysis, i: usize| (a.pf_max_db[i] - a.upper_db[i]).max(a.lower_db[i] - a.pf_min_db[i]);
+    let (dense_band_frequency, dense_band_excess_db) = (0..on_dense.frequencies.len())
+        .map(|i| (on_dense.frequencies[i], band_excess(&on_dense, i)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("a dense tracking grid");
+    verified(&analysis, specs, dense_band_frequency, dense_band_excess_db)?;
+    Ok(Outcome {
+        design: result,
+        k: shaped.k,
+        phases: shaped.phases,
+        pair,
+        corrections,
+        prefilter_order: fit.order,
+        analysis,
+        dense_band_excess_db,
+        dense_band_frequency,
+        timings: time,
+        plants: plants.len(),
+    })
+}
+
+/// Fails with [`QftDesignError::Verification`] unless the analysis meets every spec and `|F T|`
+/// stays within the bounds on the dense grid too.
+fn verified(a: &Analysis, specs: &Specs, dense_w: f64, dense_excess: f64) -> Result<(), QftDesignError> {
+    let fail = |frequency, bound, value, limit| Err(QftDesignError::Verification { frequency, bound, value, limit });
+    if !a.stability_met || a.unstable > 0 {
+        return fail(a.worst_m_frequency, BoundKind::Stability, a.worst_m, specs.m);
+    }
+    for i in 0..a.frequencies.len() {
+        if a.spread_db[i] > a.allowed_db[i] {
+            return fail(a.frequencies[i], BoundKind::Tracking, a.spread_db[i], a.allowed_db[i]);
+        }
+        if a.pf_max_db[i] > a.upper_db[i] {
+            return fail(a.frequencies[i], BoundKind::Tracking, a.pf_max_db[i], a.upper_db[i]);
+        }
+        if a.pf_min_db[i] < a.lower_db[i] {
+            return fail(a.frequencies[i], BoundKind::Tracking, a.pf_min_db[i], a.lower_db[i]);
+        }
+    }
+    if dense_excess > 0.0 {
+        return fail(dense_w, BoundKind::Tracking, dense_excess, 0.0);
+    }
+    Ok(())
+}
+
+/// The paper's own loop-shaping step: `structure` shaped once against the bounds at the design
+/// frequencies alone (tracking with the whole allowed spread, robust stability), no dense check,
+/// no correction. With [`Structure::PAPER`] this is what the paper optimised to
+/// `k = (0.004, 0.002, 4.9778e-5)`.
+pub fn shape_at_design_frequencies(
+    actuator: &Actuator,
+    specs: &Specs,
+    structure: Structure,
+    o: &Options,
+) -> Result<Shaped, QftDesignError> {
+    check_options(specs, o)?;
+    let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
+    let nominal = actuator.nominal();
+    let mut bounds = Vec::new();
+    for t in Template::at(&plants, &nominal, &specs.frequencies) {
+        let list = [Spec::Tracking { allowed_db: allowed_at(specs, t.w) }, Spec::Stability { m: specs.m }];
+        bounds.extend(bounds_for(&t, &list, o)?);
+    }
+    let pair = o.pair.unwrap_or_else(|| default_pair(&specs.frequencies));
+    shaping::shape(structure, &Tf::gain(1.0), &nominal, &bounds, pair, o.phase_step)
+}
