@@ -157,8 +157,8 @@ pub const UNITS: [Unit; 17] = [
     Unit { name: "m^2", kg: 0, m: 2, s: 0, a: 0 },
     Unit { name: "m/V", kg: -1, m: -1, s: 3, a: 1 },
     Unit { name: "kg/m^3", kg: 1, m: -3, s: 0, a: 0 },
-    Unit { name: "V/N", kg: 0, m: 1, s: -1, a: -1 },
-    Unit { name: "N/N", kg: 0, m: 0, s: 0, a: 0 },
+    Unit { name: "N/s", kg: 1, m: 1, s: -3, a: 0 },
+    Unit { name: "Hz", kg: 0, m: 0, s: -1, a: 0 },
 ];
 
 /// An output or initial unknown and the value references it depends on.

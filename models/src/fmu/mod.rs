@@ -6,11 +6,14 @@
 //! | `ActuatorLinear` | [`actuator_linear`] | `resources/plant.toml` (the plant file; nominal values become parameter start values) |
 //! | `ActuatorNonlinear` | [`actuator_nonlinear`] | `resources/plant.toml` |
 //! | `QftController` | [`qft_controller`] | `resources/design.json` (the design file) |
+//! | `ForceReference` | [`force_reference`] | none |
 //!
-//! The two plant FMUs share one binary: `fmi2Instantiate` picks the model whose GUID it is given.
+//! The two plant FMUs share one binary, the controller and the reference another:
+//! `fmi2Instantiate` picks the model whose GUID it is given.
 
 pub mod actuator_linear;
 pub mod actuator_nonlinear;
+pub mod force_reference;
 pub mod qft_controller;
 
 use std::path::Path;
@@ -60,8 +63,12 @@ pub fn plant_factory(guid: &str, resources: Option<&Path>) -> Result<(ModelInfo,
     }
 }
 
-/// The factory of the controller binary.
+/// The factory of the controller binary: `QftController`, or `ForceReference` by its GUID.
 pub fn controller_factory(guid: &str, resources: Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String> {
+    let reference = force_reference::info();
+    if guid == reference.guid() {
+        return Ok((reference, Box::new(force_reference::ForceReference::default())));
+    }
     let design = Design::from_json(&read_resource(resources, "design.json")?).map_err(|e| e.to_string())?;
     let info = qft_controller::info(&design);
     if guid != info.guid() {
