@@ -398,7 +398,10 @@ impl Instance {
     }
 
     fn restore(&mut self, s: &Snapshot, function: &str) -> Logged<()> {
-        if self.model.initialize(&s.values, s.time).and_then(|()| self.model.set_state(&s.model)).is_err() {
+        // Before initialization the model is not built yet: the variables are the whole state,
+        // and exitInitializationMode builds the model from them.
+        let built = !matches!(s.state, State::Instantiated | State::InitializationMode);
+        if built && self.model.initialize(&s.values, s.time).and_then(|()| self.model.set_state(&s.model)).is_err() {
             return self.fail(&format!("{function}: the saved state does not fit this model"));
         }
         self.time = s.time;
@@ -636,6 +639,25 @@ mod tests {
         assert!(i.set_fmu_state(12345).is_err());
         i.free_fmu_state(saved).unwrap();
         assert!(i.free_fmu_state(saved).is_err());
+    }
+
+    #[test]
+    fn a_state_saved_before_initialization_can_be_set_back() {
+        let (mut i, _) = linear();
+        let fresh = i.get_fmu_state().unwrap();
+        i.setup_experiment(0.0, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        i.set_real(&[0], &[1.0]).unwrap();
+        i.do_step(0.0, 0.1).unwrap();
+        i.set_fmu_state(fresh).unwrap();
+        assert_eq!(i.state(), State::Instantiated);
+        assert!(i.do_step(0.0, 0.1).is_err());
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        let mut f = [0.0];
+        i.get_real(&[1], &mut f).unwrap();
+        assert_eq!(f[0], 0.0);
     }
 
     #[test]

@@ -1,0 +1,113 @@
+"""Shared pieces of the FMU tests (test_fmu*.py): finding the qft program, exporting the three
+FMUs once per test session, the Rust closed-loop reference, and failing (never skipping) when
+a Python package of requirements.txt is missing.
+
+The program must be built beforehand (`cargo build --release -p exporter -p fmu-plant
+-p fmu-controller`); it is found as $QFT_BIN or else <repo>/target/release/qft.
+"""
+
+import importlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+TIMEOUT = 900  # seconds for one run of the program (export may build the cdylibs)
+FMU_NAMES = ("ActuatorLinear", "ActuatorNonlinear", "QftController")
+PLANTS = ("ActuatorLinear", "ActuatorNonlinear")
+
+# The paper's actuator (DESIGN.md, Table 1): nominal value and SI unit of each parameter.
+TABLE1 = {
+    "ke": (75e3, "N/m"),
+    "Ks": (0.375, "m^2/s"),
+    "Kp": (2.5e-12, "m^3/(Pa s)"),
+    "C": (1.5e-11, "m^3/Pa"),
+    "d": (700.0, "N s/m"),
+    "ma": (20.0, "kg"),
+    "Ai": (0.00203, "m^2"),
+    "Ao": (0.00152, "m^2"),
+    "ksp": (0.0012, "m/V"),
+    "tau": (0.035, "s"),
+}
+
+_cache = {}
+
+
+def require(*modules):
+    """Imports the modules, or fails the test with a message saying what to install."""
+    loaded = []
+    for name in modules:
+        try:
+            loaded.append(importlib.import_module(name))
+        except ImportError as e:
+            pytest.fail(
+                f"Python module `{name}` cannot be imported ({e}): install the pinned packages with "
+                f"`{sys.executable} -m pip install -r {HERE / 'requirements.txt'}`",
+                pytrace=False,
+            )
+    return loaded[0] if len(loaded) == 1 else loaded
+
+
+def qft_path():
+    path = Path(os.environ.get("QFT_BIN") or REPO / "target" / "release" / "qft")
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        pytest.fail(
+            f"the qft program was not found at {path}: run `cargo build --release -p exporter -p fmu-plant "
+            "-p fmu-controller` first (or set QFT_BIN to the binary)",
+            pytrace=False,
+        )
+    return path
+
+
+def run_qft(*args, timeout=TIMEOUT):
+    return subprocess.run([str(qft_path()), *map(str, args)], capture_output=True, text=True, timeout=timeout)
+
+
+def exported(tmp_path_factory):
+    """`qft export fmu --out DIR` run once per session: {name: path of name.fmu}."""
+    if "fmus" not in _cache:
+        out = tmp_path_factory.mktemp("fmus")
+        p = run_qft("export", "fmu", "--out", out)
+        if p.returncode != 0:
+            _cache["fmus"] = f"`qft export fmu --out {out}` exited {p.returncode}:\n{p.stderr}{p.stdout}"
+        else:
+            missing = [n for n in FMU_NAMES if not (out / f"{n}.fmu").is_file()]
+            if missing:
+                listing = sorted(x.name for x in out.iterdir())
+                _cache["fmus"] = f"`qft export fmu --out {out}` wrote no {missing}; the folder holds {listing}"
+            else:
+                _cache["fmus"] = {n: out / f"{n}.fmu" for n in FMU_NAMES}
+    if isinstance(_cache["fmus"], str):
+        pytest.fail(_cache["fmus"], pytrace=False)
+    return _cache["fmus"]
+
+
+def rust_step(amplitude=1000.0, t_end=3.0, dt=1e-3, design=None, plant=None):
+    """`qft step --json`: the continuous closed loop F(s)T(s) sampled every dt, as (t, F);
+    `design` and `plant` are files for --design and --plant (default: the paper's)."""
+    key = ("step", amplitude, t_end, dt, str(design), str(plant))
+    if key not in _cache:
+        args = ["step", "--json", "--amplitude", amplitude, "--t-end", t_end, "--dt", dt]
+        if design is not None:
+            args += ["--design", design]
+        if plant is not None:
+            args += ["--plant", plant]
+        p = run_qft(*args)
+        assert p.returncode == 0, f"qft {' '.join(map(str, args))} exited {p.returncode}:\n{p.stderr}"
+        try:
+            out = json.loads(p.stdout)
+        except json.JSONDecodeError as e:
+            pytest.fail(f"`qft step --json` printed no single JSON object ({e}):\n{p.stdout[:2000]}")
+        assert set(out) >= {"t", "F"}, f"`qft step --json` keys: {sorted(out)}"
+        _cache[key] = (out["t"], out["F"])
+    return _cache[key]
+
+
+def report(what, value):
+    """Prints a measured number so that `pytest -s` (or the captured output) shows it."""
+    print(f"\nMEASURED {what}: {value}")
