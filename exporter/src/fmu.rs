@@ -57,23 +57,25 @@ pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Writes `ActuatorLinear.fmu`, `ActuatorNonlinear.fmu` and `QftController.fmu` into `out`.
+/// Writes `ActuatorLinear.fmu`, `ActuatorNonlinear.fmu`, `QftController.fmu` and
+/// `ForceReference.fmu` (the reference source of the closed-loop systems) into `out`.
 pub fn export_fmus(design: &Design, actuator: &Actuator, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     let (plant_so, controller_so) = (binary("fmu_plant")?, binary("fmu_controller")?);
     let plant_toml = actuator.to_toml();
     let design_json = design.to_json();
     let fmus = [
-        (models::fmu::actuator_linear::info(actuator), &plant_so, ("plant.toml", &plant_toml)),
-        (models::fmu::actuator_nonlinear::info(actuator), &plant_so, ("plant.toml", &plant_toml)),
-        (models::fmu::qft_controller::info(design), &controller_so, ("design.json", &design_json)),
+        (models::fmu::actuator_linear::info(actuator), &plant_so, Some(("plant.toml", &plant_toml))),
+        (models::fmu::actuator_nonlinear::info(actuator), &plant_so, Some(("plant.toml", &plant_toml))),
+        (models::fmu::qft_controller::info(design), &controller_so, Some(("design.json", &design_json))),
+        (models::fmu::force_reference::info(), &controller_so, None),
     ];
     fmus.iter().map(|(info, so, resource)| write_fmu(info, so, *resource, out)).collect()
 }
 
-/// One FMU, written to a temporary file in `out` and renamed into place, so a failed export
-/// never leaves a half-written FMU.
-fn write_fmu(info: &ModelInfo, so: &Path, resource: (&str, &String), out: &Path) -> Result<PathBuf, ExportError> {
+/// One FMU, with the resource its binary reads, written to a temporary file in `out` and renamed
+/// into place, so a failed export never leaves a half-written FMU.
+fn write_fmu(info: &ModelInfo, so: &Path, resource: Option<(&str, &String)>, out: &Path) -> Result<PathBuf, ExportError> {
     let path = out.join(format!("{}.fmu", info.model_identifier));
     let tmp = out.join(format!(".{}.fmu.tmp", info.model_identifier));
     let binary = std::fs::read(so).map_err(write_error(so))?;
@@ -81,12 +83,12 @@ fn write_fmu(info: &ModelInfo, so: &Path, resource: (&str, &String), out: &Path)
     let result = (|| -> std::io::Result<()> {
         let mut zip = zip::ZipWriter::new(std::fs::File::create(&tmp)?);
         let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-        let entries: [(String, &[u8]); 4] = [
+        let mut entries: Vec<(String, &[u8])> = vec![
             ("modelDescription.xml".into(), xml.as_bytes()),
             (format!("binaries/linux64/{}.so", info.model_identifier), &binary),
             ("documentation/index.html".into(), doc.as_bytes()),
-            (format!("resources/{}", resource.0), resource.1.as_bytes()),
         ];
+        entries.extend(resource.map(|(name, text)| (format!("resources/{name}"), text.as_bytes())));
         for (name, bytes) in entries {
             zip.start_file(name, opts.unix_permissions(0o644))?;
             zip.write_all(bytes)?;

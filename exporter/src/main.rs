@@ -8,6 +8,7 @@ mod fmu;
 mod fmudoc;
 mod inputs;
 mod modeldesc;
+mod paper;
 mod step;
 
 use std::process::ExitCode;
@@ -27,6 +28,8 @@ enum Command {
     Analyze(analyze::Args),
     /// Design K and F automatically (templates, bounds, loop shaping, prefilter, verification).
     Design(design_cmd::Args),
+    /// The reproduction report: every figure of the paper beside ours, with a verdict.
+    Paper(paper::Args),
     /// Write parts of a design for other tools.
     #[command(subcommand)]
     Export(Export),
@@ -36,7 +39,7 @@ enum Command {
 
 #[derive(Subcommand)]
 enum Export {
-    /// ActuatorLinear.fmu, ActuatorNonlinear.fmu, QftController.fmu (FMI 2.0 co-simulation).
+    /// ActuatorLinear.fmu, ActuatorNonlinear.fmu, QftController.fmu, ForceReference.fmu (FMI 2.0 co-simulation).
     Fmu(fmu::Args),
 }
 
@@ -45,6 +48,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args).map_err(|e| e.to_string()),
         Command::Design(args) => design_cmd::run(&args).map_err(|e| e.to_string()),
+        Command::Paper(args) => paper::run(&args).map_err(|e| e.to_string()),
         Command::Export(Export::Fmu(args)) => fmu::run(&args).map_err(|e| e.to_string()),
         Command::Step(args) => step::run(&args).map_err(|e| e.to_string()),
     };
