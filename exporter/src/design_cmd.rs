@@ -73,7 +73,10 @@ pub fn run(args: &Args) -> Result<ExitCode, InputError> {
         }
     };
     std::fs::write(&args.out, outcome.design.to_json() + "\n").map_err(|e| {
-        InputError::Design(models::error::DesignError::Io { path: args.out.display().to_string(), message: e.to_string() })
+        InputError::Design(models::error::DesignError::Io {
+            path: args.out.display().to_string(),
+            message: e.to_string(),
+        })
     })?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary_json(&outcome, &args.out)).expect("summary serialises"));
@@ -109,11 +112,7 @@ fn roots_text(t: &Tf) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     };
-    format!(
-        "  zeros [{}], poles [{}]\n",
-        fmt(t.zeros().unwrap_or_default()),
-        fmt(t.poles().unwrap_or_default())
-    )
+    format!("  zeros [{}], poles [{}]\n", fmt(t.zeros().unwrap_or_default()), fmt(t.poles().unwrap_or_default()))
 }
 
 fn verdict(ok: bool) -> &'static str {
@@ -124,9 +123,13 @@ fn verdict(ok: bool) -> &'static str {
 fn summary(o: &Outcome, out: &std::path::Path) -> String {
     let a = &o.analysis;
     let [k1, k2, k3] = o.k;
-    let mut s = format!("QFT design over {} plants, {} dense frequencies; written to {}\n\n", o.plants, a.dense, out.display());
+    let mut s =
+        format!("QFT design over {} plants, {} dense frequencies; written to {}\n\n", o.plants, a.dense, out.display());
     s += &format!("controller K(s) = ({k1:.6e} + {k2:.6e} s + {k3:.6e} s^2) Kf(s)\n");
-    s += &format!("  phase pair {:.3} deg at {} rad/s, {:.3} deg at {} rad/s\n", o.phases.0, o.pair.0, o.phases.1, o.pair.1);
+    s += &format!(
+        "  phase pair {:.3} deg at {} rad/s, {:.3} deg at {} rad/s\n",
+        o.phases.0, o.pair.0, o.phases.1, o.pair.1
+    );
     s += &tf_text("  K", &o.design.controller);
     s += &roots_text(&o.design.controller);
     s += &format!("prefilter (order {}):\n", o.prefilter_order);

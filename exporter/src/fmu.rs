@@ -118,7 +118,8 @@ fn binary(name: &str) -> Result<PathBuf, ExportError> {
         if !status.success() {
             return Err(ExportError::Binaries(format!("`cargo build --release -p {crate_name}` failed")));
         }
-        return Ok(workspace.join(format!("target/release/lib{name}.so")));
+        let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| workspace.join("target"), PathBuf::from);
+        return Ok(target.join(format!("release/lib{name}.so")));
     }
     let beside = std::env::current_exe().ok().and_then(|e| e.parent().map(|d| d.join(format!("lib{name}.so"))));
     match beside {

@@ -44,6 +44,10 @@ enum Export {
 }
 
 fn main() -> ExitCode {
+    // Die quietly when the reader of our output goes away (`qft step --json | head`), as Unix
+    // tools do, instead of panicking on the broken pipe.
+    // SAFETY: resetting a signal to its default action before any thread starts.
+    unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args).map_err(|e| e.to_string()),

@@ -158,9 +158,13 @@ pub enum QftDesignError {
          out {pairs} phase pairs; loosen that spec or choose a richer structure"
     )]
     StructureInfeasible { structure: String, frequency: f64, bound: crate::bounds::BoundKind, pairs: usize },
-    /// Every controller meeting the bounds leaves the nominal closed loop unstable.
-    #[error("every {structure} controller that meets the bounds makes the nominal closed loop unstable")]
-    NominallyUnstable { structure: String },
+    /// Every controller meeting the bounds leaves the nominal closed loop unstable: to meet them
+    /// the loop passes above the `bound` at `frequency` rad/s near -180 degrees, around `-1`.
+    #[error(
+        "every {structure} controller that meets the bounds makes the nominal closed loop unstable: it \
+         passes above the {bound} bound at {frequency} rad/s, encircling -1; loosen that spec"
+    )]
+    NominallyUnstable { structure: String, frequency: f64, bound: crate::bounds::BoundKind },
     /// The dense-frequency correction still finds a violation after its last iteration.
     #[error(
         "the {bound} bound is still violated at {frequency} rad/s by {excess_db} dB after {iterations} \
@@ -174,6 +178,13 @@ pub enum QftDesignError {
          |F| must lie in [{lower_db} dB, {upper_db} dB]"
     )]
     PrefilterInfeasible { order: usize, frequency: f64, lower_db: f64, upper_db: f64 },
+    /// The structure gives an improper controller (PID: its gain grows without bound), which no
+    /// FMU, simulation or design file can carry.
+    #[error(
+        "a {structure} controller is improper (its gain grows without bound at high frequency): it cannot be \
+         realised, simulated or written as a design; choose the PDD2 structure"
+    )]
+    ImproperStructure { structure: String },
     /// The final robust analysis of the design found a spec not met (the engine writes nothing).
     #[error("the design fails the final check: {bound} at {frequency} rad/s is {value}, limit {limit}")]
     Verification { frequency: f64, bound: crate::bounds::BoundKind, value: f64, limit: f64 },

@@ -37,6 +37,9 @@
 //! - [`specs`]: the paper's tracking bounds and design frequencies.
 //! - [`design`]: a design (controller, prefilter, specs) and its JSON file.
 //! - [`analysis`]: robust analysis over a plant set.
+//! - [`templates`], [`bounds`], [`shaping`], [`prefilter`]: the QFT design steps (templates and
+//!   their outlines, Horowitz bounds and the U-contour, fixed-structure loop shaping, LP prefilter).
+//! - [`qft`]: the design engine that runs them, checks densely, corrects and verifies.
 //! - [`compensator`]: `u = sat(K (F r - y))` as it runs, continuous or sampled, with anti-windup.
 //! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the three models
 //!   behind the FMUs.

@@ -57,11 +57,12 @@ impl Band {
 
 /// Powers of `x` from 1 to `n`.
 fn powers(x: f64, n: usize) -> Vec<f64> {
-    (1..=n).scan(1.0, |p, _| {
-        *p *= x;
-        Some(*p)
-    })
-    .collect()
+    (1..=n)
+        .scan(1.0, |p, _| {
+            *p *= x;
+            Some(*p)
+        })
+        .collect()
 }
 
 /// `10^(db/10) - 1` without cancellation near 0 dB.
@@ -70,7 +71,13 @@ fn power_minus_one(db: f64) -> f64 {
 }
 
 /// The coefficients `(a, b)` of the LP fit, or `None` when infeasible.
-fn solve_lp(design: &[Band], dense: &[Band], order: usize, ws: f64, positive_x: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+fn solve_lp(
+    design: &[Band],
+    dense: &[Band],
+    order: usize,
+    ws: f64,
+    positive_x: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>)> {
     let mut lp = Problem::new(OptimizationDirection::Minimize);
     let a: Vec<_> = (0..order).map(|_| lp.add_var(0.0, (f64::NEG_INFINITY, f64::INFINITY))).collect();
     let b: Vec<_> = (0..order).map(|_| lp.add_var(0.0, (f64::NEG_INFINITY, f64::INFINITY))).collect();
@@ -151,10 +158,10 @@ pub struct Fit {
 /// targets of `design`. The frequency scale `ws` is where the target first departs 1 dB from
 /// 0 dB (the geometric mean of the design frequencies if it never does).
 pub fn fit(design: &[Band], dense: &[Band], order: usize, max_order: usize) -> Result<Fit, QftDesignError> {
-    let ws = design.iter().find(|b| b.target_db().abs() >= 1.0).map_or_else(
-        || (design.iter().map(|b| b.w.ln()).sum::<f64>() / design.len() as f64).exp(),
-        |b| b.w,
-    );
+    let ws = design
+        .iter()
+        .find(|b| b.target_db().abs() >= 1.0)
+        .map_or_else(|| (design.iter().map(|b| b.w.ln()).sum::<f64>() / design.len() as f64).exp(), |b| b.w);
     let w_max = design.iter().chain(dense).map(|b| b.w).fold(0.0, f64::max);
     let w_min = design.iter().chain(dense).map(|b| b.w).fold(f64::INFINITY, f64::min);
     for n in order..=max_order {

@@ -36,9 +36,11 @@ use crate::tf::{Tf, logspace};
 
 /// Guard frequencies for robust stability, log-spaced from the first design frequency to the
 /// top of the dense grid.
-pub const GUARD_FREQUENCIES: usize = 40;
+pub const GUARD_FREQUENCIES: usize = 60;
 
-/// Dense frequencies of the tracking and prefilter check (log-spaced over the dense range).
+/// Dense frequencies of the tracking and prefilter check, log-spaced from the first to the last
+/// design frequency: the range the tracking spec is given for. Above it the closed-loop spread
+/// is the plants' own resonance spread (|L| << 1 there), which no feedback changes.
 pub const DENSE_TRACKING: usize = 300;
 
 /// Optional weights of the extra spec types, as transfer functions of frequency.
@@ -204,7 +206,11 @@ fn allowed_at(specs: &Specs, w: f64) -> f64 {
 
 /// The design with controller `k`, prefilter `f` and the specs' frequencies replaced by `freqs`.
 fn with_frequencies(k: &Tf, f: &Tf, specs: &Specs, freqs: &[f64]) -> Design {
-    Design { controller: k.clone(), prefilter: f.clone(), specs: Specs { frequencies: freqs.to_vec(), ..specs.clone() } }
+    Design {
+        controller: k.clone(),
+        prefilter: f.clone(),
+        specs: Specs { frequencies: freqs.to_vec(), ..specs.clone() },
+    }
 }
 
 /// The first violation the dense check finds, as (frequency, kind, excess).
@@ -227,6 +233,9 @@ fn dense_violation(
 /// Designs `K` and `F` for `actuator` to meet `specs`.
 pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
     check_options(specs, o)?;
+    if !o.structure.is_proper() {
+        return Err(QftDesignError::ImproperStructure { structure: o.structure.name() });
+    }
     let mut time = Timings::default();
     let clock = Instant::now();
     let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
@@ -255,24 +264,41 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
     time.bounds += clock.elapsed().as_secs_f64();
 
     let pair = o.pair.unwrap_or_else(|| default_pair(freqs));
-    let extra = Tf::gain(1.0);
-    let tracking_grid = logspace(freqs[0], top, DENSE_TRACKING);
+    // The lead/lag found once is kept while the correction adds bounds; searched again only
+    // when the loop can no longer be shaped with it.
+    let mut extra: Option<Tf> = None;
+    let tracking_grid = logspace(freqs[0], freqs[freqs.len() - 1], DENSE_TRACKING);
     let unity = Tf::gain(1.0);
     let mut corrections = Vec::new();
-    let (shaped, dense_tracking) = loop {
+    let (shaped, first, dense_tracking) = loop {
         let clock = Instant::now();
-        let shaped: Shaped = shaping::shape(o.structure, &extra, &nominal, &bounds, pair, o.phase_step)?;
+        let kept =
+            extra.as_ref().and_then(|e| shaping::shape(o.structure, e, &nominal, &bounds, pair, o.phase_step).ok());
+        let shaped: Shaped = match kept {
+            Some(s) => s,
+            None => shaping::shape_with_lead_lag(o.structure, &nominal, &bounds, pair, o.phase_step)?,
+        };
+        extra = Some(shaped.extra.clone());
         time.shaping += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let full = analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), &dense);
-        let tracking =
-            analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, &tracking_grid), &dense[..2]);
+        let tracking = analyze(
+            &plants,
+            &nominal,
+            &with_frequencies(&shaped.controller, &unity, specs, &tracking_grid),
+            &dense[..2],
+        );
         time.verify += clock.elapsed().as_secs_f64();
         let Some((w, kind, excess_db)) = dense_violation(&full, &tracking, specs, o.reserve) else {
-            break (shaped, tracking);
+            break (shaped, full, tracking);
         };
         if corrections.len() >= o.max_corrections {
-            return Err(QftDesignError::NotConverged { iterations: corrections.len(), frequency: w, bound: kind, excess_db });
+            return Err(QftDesignError::NotConverged {
+                iterations: corrections.len(),
+                frequency: w,
+                bound: kind,
+                excess_db,
+            });
         }
         let clock = Instant::now();
         let t = Template::new(&plants, &nominal, w);
@@ -290,10 +316,11 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
     let clock = Instant::now();
     let bands = |a: &Analysis| -> Vec<Band> {
         (0..a.frequencies.len())
-            .map(|i| Band::new(a.frequencies[i], a.upper_db[i], a.lower_db[i], a.cl_max_db[i], a.cl_min_db[i]).shrunk(0.05))
+            .map(|i| {
+                Band::new(a.frequencies[i], a.upper_db[i], a.lower_db[i], a.cl_max_db[i], a.cl_min_db[i]).shrunk(0.05)
+            })
             .collect()
     };
-    let first = analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), &dense[..2]);
     let design_bands = bands(&first);
     // Dense bands other than at the design frequencies themselves.
     let dense_bands: Vec<Band> =
@@ -302,9 +329,15 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
     time.prefilter += clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let result = Design { controller: shaped.controller.clone(), prefilter: fit.prefilter.clone(), specs: specs.clone() };
+    let result =
+        Design { controller: shaped.controller.clone(), prefilter: fit.prefilter.clone(), specs: specs.clone() };
     let analysis = analyze(&plants, &nominal, &result, &dense);
-    let on_dense = analyze(&plants, &nominal, &with_frequencies(&result.controller, &result.prefilter, specs, &tracking_grid), &dense[..2]);
+    let on_dense = analyze(
+        &plants,
+        &nominal,
+        &with_frequencies(&result.controller, &result.prefilter, specs, &tracking_grid),
+        &dense[..2],
+    );
     time.verify += clock.elapsed().as_secs_f64();
     let band_excess = |a: &Analysis, i: usize| (a.pf_max_db[i] - a.upper_db[i]).max(a.lower_db[i] - a.pf_min_db[i]);
     let (dense_band_frequency, dense_band_excess_db) = (0..on_dense.frequencies.len())
@@ -351,10 +384,11 @@ fn verified(a: &Analysis, specs: &Specs, dense_w: f64, dense_excess: f64) -> Res
     Ok(())
 }
 
-/// The paper's own loop-shaping step: `structure` shaped once against the bounds at the design
-/// frequencies alone (tracking with the whole allowed spread, robust stability), no dense check,
-/// no correction. With [`Structure::PAPER`] this is what the paper optimised to
-/// `k = (0.004, 0.002, 4.9778e-5)`.
+/// The paper's own loop-shaping step: `structure` shaped once against the paper's bound set at
+/// the design frequencies alone, no dense check, no correction: the robust tracking bounds (with
+/// the whole allowed spread) and the U-contour (the M-circle stretched by the model's
+/// high-frequency spread, [`crate::bounds::u_contour`]) at every design frequency. With
+/// [`Structure::PAPER`] this is what the paper optimised to `k = (0.004, 0.002, 4.9778e-5)`.
 pub fn shape_at_design_frequencies(
     actuator: &Actuator,
     specs: &Specs,
@@ -364,11 +398,40 @@ pub fn shape_at_design_frequencies(
     check_options(specs, o)?;
     let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
     let nominal = actuator.nominal();
+    let u = crate::bounds::u_contour(specs.m, crate::templates::high_frequency_spread(actuator), o.phase_step);
     let mut bounds = Vec::new();
     for t in Template::at(&plants, &nominal, &specs.frequencies) {
-        let list = [Spec::Tracking { allowed_db: allowed_at(specs, t.w) }, Spec::Stability { m: specs.m }];
-        bounds.extend(bounds_for(&t, &list, o)?);
+        bounds.extend(bounds_for(&t, &[Spec::Tracking { allowed_db: allowed_at(specs, t.w) }], o)?);
+        bounds.push(Bound { w: t.w, ..u.clone() });
     }
     let pair = o.pair.unwrap_or_else(|| default_pair(&specs.frequencies));
     shaping::shape(structure, &Tf::gain(1.0), &nominal, &bounds, pair, o.phase_step)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_phase_pair_is_taken_at_1_and_50_rad_s_for_the_paper() {
+        assert_eq!(default_pair(&crate::specs::PAPER_FREQUENCIES), (1.0, 50.0));
+        // Two distinct frequencies even when both targets are nearest the same one.
+        assert_eq!(default_pair(&[0.01, 0.02]), (0.02, 0.01));
+    }
+
+    #[test]
+    fn improper_structures_and_bad_options_are_refused_before_any_work() {
+        let (a, s) = (Actuator::paper(), Specs::paper());
+        let pid = Options { structure: Structure::Pid, ..Options::default() };
+        assert!(matches!(design(&a, &s, &pid), Err(QftDesignError::ImproperStructure { .. })));
+        for (o, field) in [
+            (Options { points: 0, ..Options::default() }, "points"),
+            (Options { phase_step: 7.0, ..Options::default() }, "phase_step"),
+            (Options { reserve: 1.0, ..Options::default() }, "reserve"),
+            (Options { prefilter_order: 0, ..Options::default() }, "prefilter_order"),
+        ] {
+            let err = design(&a, &s, &o).unwrap_err();
+            assert!(matches!(&err, QftDesignError::BadOption { field: f, .. } if f == field), "{err}");
+        }
+    }
 }

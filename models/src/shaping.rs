@@ -53,6 +53,11 @@ impl Structure {
         }
     }
 
+    /// True when the controllers of this structure are proper (PDD2); PID's are not.
+    pub fn is_proper(&self) -> bool {
+        matches!(self, Structure::Pdd2 { .. })
+    }
+
     pub fn name(&self) -> String {
         match *self {
             Structure::Pid => "PID".into(),
@@ -64,6 +69,8 @@ impl Structure {
 /// The result of loop shaping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shaped {
+    /// The fixed lead/lag factor the controller carries beyond its structure (1 if none).
+    pub extra: Tf,
     /// `(k1, k2, k3)`: the numerator `k1 + k2 s + k3 s^2`.
     pub k: [f64; 3],
     /// The whole controller `(k1 + k2 s + k3 s^2) Kf(s)` (with the extra fixed factor).
@@ -105,12 +112,8 @@ fn admissible(v: &[f64; 3], prepared: &[Prepared]) -> Result<Vec<Interval>, usiz
     for (i, p) in prepared.iter().enumerate() {
         let l = p.fixed * numerator(v, p.bound.w);
         let (phase, gain) = (l.arg().to_degrees(), db(l.norm()));
-        let shifted: Vec<Interval> = p
-            .bound
-            .allowed_at(phase)
-            .iter()
-            .map(|iv| Interval { lo: iv.lo - gain, hi: iv.hi - gain })
-            .collect();
+        let shifted: Vec<Interval> =
+            p.bound.allowed_at(phase).iter().map(|iv| Interval { lo: iv.lo - gain, hi: iv.hi - gain }).collect();
         set = intersect(&set, &shifted);
         if set.is_empty() {
             return Err(i);
@@ -131,6 +134,24 @@ impl Candidate {
     fn cost(&self) -> f64 {
         self.set[0].lo
     }
+}
+
+/// Where the cheapest candidate's loop, at its least admissible gain, passes above a closed
+/// bound near -180 degrees (phase within 90 degrees of it): the highest such frequency, and the
+/// bound. Passing above the region around `-1` there is what encircles it.
+fn passed_over(c: &Candidate, prepared: &[Prepared]) -> (f64, crate::bounds::BoundKind) {
+    let lambda_db = c.cost();
+    prepared
+        .iter()
+        .filter_map(|p| {
+            let l = p.fixed * numerator(&c.v, p.bound.w);
+            let (phase, gain) = (l.arg().to_degrees(), db(l.norm()) + lambda_db);
+            let allowed = p.bound.allowed_at(phase);
+            let above = allowed.iter().position(|iv| iv.contains(gain)).is_some_and(|j| j > 0);
+            (above && l.re < 0.0).then_some((p.bound.w, p.bound.kind))
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap_or((prepared[0].bound.w, prepared[0].bound.kind))
 }
 
 /// True when the nominal closed loop with `controller` has every pole in the open left half plane.
@@ -218,7 +239,10 @@ pub fn shape(
             pairs: blame[worst],
         });
     }
-    let mut best = pick(&candidates).ok_or(QftDesignError::NominallyUnstable { structure: structure.name() })?;
+    let Some(mut best) = pick(&candidates) else {
+        let (frequency, bound) = passed_over(&candidates[0], &prepared);
+        return Err(QftDesignError::NominallyUnstable { structure: structure.name(), frequency, bound });
+    };
     let mut step = phase_step;
     for _ in 0..2 {
         let (fine, _) = evaluate(grid(best.0.phases, 2.0 * step, step / 10.0));
@@ -228,8 +252,59 @@ pub fn shape(
         step /= 10.0;
     }
     let (c, k, controller) = best;
-    Ok(Shaped { k, controller, phases: c.phases, feasible_pairs })
+    Ok(Shaped { extra: extra.clone(), k, controller, phases: c.phases, feasible_pairs })
 }
+
+impl Shaped {
+    /// `|K(jw)|` as `w -> inf`: the high-frequency gain (finite for the PDD2 structure).
+    pub fn high_frequency_gain(&self) -> f64 {
+        let (n, d) = (&self.controller.num, &self.controller.den);
+        if n.degree() < d.degree() {
+            0.0
+        } else if n.degree() > d.degree() {
+            f64::INFINITY
+        } else {
+            (n.leading() / d.leading()).abs()
+        }
+    }
+}
+
+/// First-order lead/lag factors `(s/z + 1)/(s/p + 1)` the engine may add: centres `sqrt(z p)`
+/// of 2 to 200 rad/s, pole/zero ratios 1/8 to 1/2 (lags) and 2 to 8 (leads).
+pub fn lead_lags() -> Vec<Tf> {
+    let mut out = Vec::new();
+    for centre in [2.0f64, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0] {
+        for ratio in [0.125f64, 0.25, 0.5, 2.0, 4.0, 8.0] {
+            let (z, p) = (centre / ratio.sqrt(), centre * ratio.sqrt());
+            out.push(Tf { num: Poly::new(vec![1.0 / z, 1.0]), den: Poly::new(vec![1.0 / p, 1.0]) });
+        }
+    }
+    out
+}
+
+/// [`shape`] with the structure alone, and where that fails, with each of [`lead_lags`]: the
+/// feasible controller of least high-frequency gain; the structure's own error if none is.
+/// The lead/lags are screened on a phase grid [`SCREEN`] times coarser; the cheapest is then
+/// shaped on the full grid.
+pub fn shape_with_lead_lag(
+    structure: Structure,
+    nominal: &PlantParams,
+    bounds: &[Bound],
+    pair: (f64, f64),
+    phase_step: f64,
+) -> Result<Shaped, QftDesignError> {
+    let plain = shape(structure, &Tf::gain(1.0), nominal, bounds, pair, phase_step);
+    let Err(error) = plain else { return plain };
+    let screened = lead_lags()
+        .iter()
+        .filter_map(|extra| shape(structure, extra, nominal, bounds, pair, SCREEN * phase_step).ok())
+        .min_by(|a, b| a.high_frequency_gain().total_cmp(&b.high_frequency_gain()))
+        .ok_or(error)?;
+    shape(structure, &screened.extra, nominal, bounds, pair, phase_step).or(Ok(screened))
+}
+
+/// How much coarser the phase grid is when lead/lags are screened.
+pub const SCREEN: f64 = 4.0;
 
 #[cfg(test)]
 mod tests {

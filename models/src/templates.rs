@@ -24,12 +24,14 @@ use serde::Serialize;
 use crate::actuator::{Actuator, Param, PlantParams, grid};
 use crate::analysis;
 
+/// A point on the Nichols chart, `(phase deg, gain dB)`.
+pub type Point = (f64, f64);
+
+/// A coordinate of a point (phase, gain, or a combination).
+type Coordinate = fn(&Point) -> f64;
+
 /// Phase strips and gain strips of the non-convex boundary.
 pub const BINS: usize = 64;
-
-/// Spacing (deg and dB alike) of the points the outline adds along the boundary's edges, so
-/// that the template is treated as the filled region its grid samples.
-pub const OUTLINE_STEP: f64 = 0.25;
 
 /// The plant set at one frequency. Points are `(phase deg, gain dB)`; phases are unwrapped to
 /// lie within 180 degrees of the nominal plant's phase, which is in (-360, 0].
@@ -54,13 +56,11 @@ impl Template {
     /// The template of `plants` at `w` rad/s around the nominal plant `nominal`.
     pub fn new(plants: &[PlantParams], nominal: &PlantParams, w: f64) -> Template {
         let (g0, p0) = nominal.nichols(w);
-        let points: Vec<(f64, f64)> = analysis::template(plants, w)
-            .into_iter()
-            .map(|(phase, gain)| (p0 + wrap180(phase - p0), gain))
-            .collect();
+        let points: Vec<(f64, f64)> =
+            analysis::template(plants, w).into_iter().map(|(phase, gain)| (p0 + wrap180(phase - p0), gain)).collect();
         let hull = convex_hull(&points);
         let boundary = phase_envelope(&points);
-        let mut outline = densify(&boundary, OUTLINE_STEP);
+        let mut outline = boundary.clone();
         outline.extend(gain_envelope(&points));
         outline.extend(hull.iter().copied());
         outline.sort_by(|a, b| a.partial_cmp(b).expect("finite template points"));
@@ -128,9 +128,11 @@ pub fn edge_plants(actuator: &Actuator, points: usize) -> Vec<PlantParams> {
     plants
 }
 
-/// The convex hull by Andrew's monotone chain, counter-clockwise.
+/// The convex hull by Andrew's monotone chain, counter-clockwise. Points strictly inside the
+/// octagon of the eight extreme points (least and greatest `x`, `y`, `x + y`, `x - y`) cannot be
+/// vertices and are dropped first (Akl-Toussaint), which leaves a few percent of a template.
 pub fn convex_hull(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let mut pts = points.to_vec();
+    let mut pts = akl_toussaint(points);
     pts.sort_by(|a, b| a.partial_cmp(b).expect("finite template points"));
     pts.dedup();
     if pts.len() < 3 {
@@ -153,6 +155,34 @@ pub fn convex_hull(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     hull
 }
 
+/// The points not strictly inside the octagon of the extreme points.
+fn akl_toussaint(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let keys: [Coordinate; 4] = [|p| p.0, |p| p.1, |p| p.0 + p.1, |p| p.0 - p.1];
+    let mut octagon = Vec::with_capacity(8);
+    for key in keys {
+        let by = |a: &&(f64, f64), b: &&(f64, f64)| key(a).total_cmp(&key(b));
+        if let (Some(lo), Some(hi)) = (points.iter().min_by(by), points.iter().max_by(by)) {
+            octagon.extend([*lo, *hi]);
+        }
+    }
+    // Order the octagon's vertices by angle about their centroid (counter-clockwise).
+    let n = octagon.len().max(1) as f64;
+    let c = octagon.iter().fold((0.0, 0.0), |acc, p| (acc.0 + p.0 / n, acc.1 + p.1 / n));
+    octagon.sort_by(|a, b| (a.1 - c.1).atan2(a.0 - c.0).total_cmp(&(b.1 - c.1).atan2(b.0 - c.0)));
+    octagon.dedup();
+    let m = octagon.len();
+    if m < 3 {
+        return points.to_vec();
+    }
+    let strictly_inside = |p: &(f64, f64)| {
+        (0..m).all(|i| {
+            let (a, b) = (octagon[i], octagon[(i + 1) % m]);
+            (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0) > 0.0
+        })
+    };
+    points.iter().filter(|p| !strictly_inside(p)).copied().collect()
+}
+
 /// Area of a simple polygon (shoelace formula), in deg dB.
 pub fn polygon_area(poly: &[(f64, f64)]) -> f64 {
     let n = poly.len();
@@ -166,11 +196,7 @@ fn strip(x: f64, lo: f64, hi: f64) -> usize {
 
 /// For each of [`BINS`] strips along coordinate `along`, the points with the least and the
 /// greatest other coordinate: `(lowest per strip, highest per strip)`, strips in order.
-fn strip_extremes(
-    points: &[(f64, f64)],
-    along: fn(&(f64, f64)) -> f64,
-    across: fn(&(f64, f64)) -> f64,
-) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+fn strip_extremes(points: &[Point], along: Coordinate, across: Coordinate) -> (Vec<Point>, Vec<Point>) {
     let (lo, hi) = points.iter().map(along).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
     let mut low: Vec<Option<(f64, f64)>> = vec![None; BINS];
     let mut high: Vec<Option<(f64, f64)>> = vec![None; BINS];
@@ -193,21 +219,6 @@ fn phase_envelope(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     polygon.extend(bottom.into_iter().rev());
     polygon.dedup();
     polygon
-}
-
-/// The closed polygon `poly` with points added along each edge, at most `step` apart.
-pub fn densify(poly: &[(f64, f64)], step: f64) -> Vec<(f64, f64)> {
-    let n = poly.len();
-    let mut out = Vec::with_capacity(n);
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        let pieces = ((b.0 - a.0).hypot(b.1 - a.1) / step).ceil().max(1.0) as usize;
-        out.extend((0..pieces).map(|k| {
-            let t = k as f64 / pieces as f64;
-            (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
-        }));
-    }
-    out
 }
 
 /// The lowest and highest gain at which the closed polygon `poly` crosses phase `x`: the
@@ -244,10 +255,10 @@ pub fn high_frequency_spread(actuator: &Actuator) -> (f64, f64) {
     };
     let nominal = hf(&actuator.nominal());
     // Each factor is monotone in its parameter, so the extremes are at vertices of the box.
-    vertex_plants(actuator).iter().map(|p| crate::tf::db(hf(p) / nominal)).fold(
-        (f64::INFINITY, f64::NEG_INFINITY),
-        |(lo, hi), x| (lo.min(x), hi.max(x)),
-    )
+    vertex_plants(actuator)
+        .iter()
+        .map(|p| crate::tf::db(hf(p) / nominal))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
 }
 
 /// `V_inf` in dB: [`high_frequency_spread`]'s max minus min.
@@ -300,9 +311,8 @@ mod tests {
     }
 
     #[test]
-    fn the_outline_is_at_least_as_strict_as_the_whole_plant_set() {
-        // The reason the outline suffices: the extremes of |L/(1+L)| over a template lie on its
-        // boundary, and the outline (the filled template's boundary) spans at least the plants'.
+    fn closed_loop_extremes_over_the_outline_equal_those_over_all_plants() {
+        // The reason the outline suffices: the extremes of |L/(1+L)| over a template lie on it.
         for w in [1.0, 5.0, 10.0, 50.0] {
             let t = paper_template(w);
             for (shift_phase, shift_gain) in [(-30.0, -60.0), (60.0, -75.0), (-80.0, -50.0), (20.0, 0.0)] {
@@ -314,9 +324,7 @@ mod tests {
                     pts.iter().map(t_db).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
                 };
                 let (all, out) = (range(&t.points), range(&t.outline));
-                assert!(out.0 <= all.0 + 1e-9 && out.1 >= all.1 - 1e-9, "w {w}: outline {out:?}, plants {all:?}");
-                // ... and not by much: the filled template is what a continuum of plants covers.
-                assert!(all.0 - out.0 < 0.5 && out.1 - all.1 < 0.5, "w {w}: outline {out:?}, plants {all:?}");
+                assert!((all.0 - out.0).abs() < 0.01 && (all.1 - out.1).abs() < 0.01, "w {w}: {out:?} vs {all:?}");
             }
         }
     }
@@ -338,7 +346,8 @@ mod tests {
     fn v_inf_follows_from_the_high_frequency_gain() {
         // By hand: (1.3/1.1)(0.5/0.25)(100/50)((2.13+1.60)/(1.93+1.44))(0.040/0.030)(3/1)(20.1/19.9).
         let want = 20.0
-            * ((1.3f64 / 1.1) * 2.0 * 2.0 * ((2.13 + 1.60) / (1.93 + 1.44)) * (0.04 / 0.03) * 3.0 * (20.1 / 19.9)).log10();
+            * ((1.3f64 / 1.1) * 2.0 * 2.0 * ((2.13 + 1.60) / (1.93 + 1.44)) * (0.04 / 0.03) * 3.0 * (20.1 / 19.9))
+                .log10();
         assert!((v_inf_db(&Actuator::paper()) - want).abs() < 1e-9);
         // The template at 1000 rad/s is already nearly that tall.
         let t = paper_template(1000.0);

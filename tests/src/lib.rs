@@ -46,3 +46,56 @@ pub fn qft_json(args: &[&str]) -> serde_json::Value {
 pub fn floats(v: &serde_json::Value) -> Vec<f64> {
     v.as_array().expect("an array").iter().map(|x| x.as_f64().expect("a number")).collect()
 }
+
+/// The model identifiers of the three FMUs `qft export fmu` writes.
+pub const FMUS: [&str; 3] = ["ActuatorLinear", "ActuatorNonlinear", "QftController"];
+
+/// The cargo target folder: `CARGO_TARGET_DIR` if set, else `target/` in the workspace.
+pub fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root().join("target"))
+}
+
+/// A folder that holds the three FMUs (`<name>.fmu`, see [`FMUS`]) with the paper's design,
+/// written by `qft export fmu --out` once per test process into a fresh temporary folder (which
+/// builds the release cdylibs first, so the FMUs never carry a stale binary).
+pub fn fmu_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        remove_stale_fmu_dirs();
+        let dir = std::env::temp_dir().join(format!("qft-e2e-fmus-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("temporary folder");
+        let out = qft(&["export", "fmu", "--design", "paper", "--out", dir.to_str().expect("UTF-8 temp path")]);
+        assert!(out.status.success(), "qft export fmu failed: {}", String::from_utf8_lossy(&out.stderr));
+        for name in FMUS {
+            assert!(dir.join(format!("{name}.fmu")).is_file(), "qft export fmu wrote no {name}.fmu");
+        }
+        dir
+    })
+}
+
+/// Removes the [`fmu_dir`] folders of test processes that have ended (`/proc/<pid>` is gone), so
+/// that repeated test runs do not fill the temporary folder.
+fn remove_stale_fmu_dirs() {
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else { return };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name.to_str().and_then(|n| n.strip_prefix("qft-e2e-fmus-")) else { continue };
+        if pid.parse::<u32>().is_ok() && !Path::new("/proc").join(pid).exists() {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// The path of the exported FMU `name` (one of [`FMUS`]).
+pub fn fmu_path(name: &str) -> PathBuf {
+    fmu_dir().join(format!("{name}.fmu"))
+}
+
+/// The Rust continuous-time closed loop `F(s) T(s)` for a `amplitude` N reference step sampled
+/// every `dt` s up to `t_end` s, from `qft step --json`: `(t, F)`.
+pub fn closed_loop_step(amplitude: f64, t_end: f64, dt: f64) -> (Vec<f64>, Vec<f64>) {
+    let (a, t, d) = (amplitude.to_string(), t_end.to_string(), dt.to_string());
+    let r = qft_json(&["step", "--json", "--amplitude", &a, "--t-end", &t, "--dt", &d]);
+    (floats(&r["t"]), floats(&r["F"]))
+}
