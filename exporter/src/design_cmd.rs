@@ -19,7 +19,7 @@ pub struct Args {
     /// Where to write the design JSON.
     #[arg(long, value_name = "FILE.json", default_value = "design.json")]
     out: PathBuf,
-    /// Grid points per parameter, all ten varied (3 = the paper's 3^10 plants).
+    /// Grid points per parameter, all ten varied (3 = the paper's 3^10 plants), 2 to 4.
     #[arg(long, value_name = "N", default_value_t = 3)]
     grid: usize,
     /// Specs to design for: `paper` or a design JSON file whose `specs` are used.
@@ -44,8 +44,8 @@ fn flag(flag: &'static str, value: impl ToString, allowed: &'static str) -> Inpu
 }
 
 pub fn run(args: &Args) -> Result<ExitCode, InputError> {
-    if !(1..=7).contains(&args.grid) {
-        return Err(flag("grid", args.grid, "give 1 to 7 points per parameter (3 is the paper's 3^10 grid)"));
+    if !(2..=4).contains(&args.grid) {
+        return Err(flag("grid", args.grid, "give 2 to 4 points per parameter (3 is the paper's 3^10 grid)"));
     }
     if !(1..=8).contains(&args.order) {
         return Err(flag("order", args.order, "give a prefilter order from 1 to 8"));
@@ -126,6 +126,18 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
     let mut s =
         format!("QFT design over {} plants, {} dense frequencies; written to {}\n\n", o.plants, a.dense, out.display());
     s += &format!("controller K(s) = ({k1:.6e} + {k2:.6e} s + {k3:.6e} s^2) Kf(s)\n");
+    let lead_lag = &o.lead_lag;
+    s += &if lead_lag.den.degree() == 0 {
+        "  Kf(s): the structure's fixed factor, no lead/lag added\n".to_string()
+    } else {
+        let corner = |p: &models::poly::Poly| 1.0 / p.leading();
+        format!(
+            "  Kf(s): the structure's fixed factor times the added {} (s/{:.4} + 1)/(s/{:.4} + 1)\n",
+            if corner(&lead_lag.num) < corner(&lead_lag.den) { "lead" } else { "lag" },
+            corner(&lead_lag.num),
+            corner(&lead_lag.den)
+        )
+    };
     s += &format!(
         "  phase pair {:.3} deg at {} rad/s, {:.3} deg at {} rad/s\n",
         o.phases.0, o.pair.0, o.phases.1, o.pair.1
@@ -140,11 +152,11 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         "dense-grid corrections: {}\n\n",
         if corrections.is_empty() { "none".into() } else { corrections.join(", ") }
     );
-    s += "  w rad/s |  spread  allowed   margin | |FT|max    |Bu|   margin | |FT|min    |Bl|   margin\n";
-    s += "----------+---------------------------+--------------------------+-------------------------\n";
+    s += "  w rad/s |  spread  allowed     margin | |FT|max    |Bu|     margin | |FT|min    |Bl|     margin\n";
+    s += "----------+-----------------------------+----------------------------+---------------------------\n";
     for i in 0..a.frequencies.len() {
         s += &format!(
-            "{:>9} | {:>7.4}  {:>7.4}  {:>7.4} | {:>7.3}  {:>7.3}  {:>7.4} | {:>7.3}  {:>7.3}  {:>7.4}\n",
+            "{:>9} | {:>7.4}  {:>7.4}  {:>9.2e} | {:>7.3}  {:>7.3}  {:>9.2e} | {:>7.3}  {:>7.3}  {:>9.2e}\n",
             a.frequencies[i],
             a.spread_db[i],
             a.allowed_db[i],
@@ -161,7 +173,7 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
     s += &format!("tracking spread <= allowed        {}\n", verdict(a.tracking_met));
     s += &format!("|FT| within [Bl, Bu]              {}\n", verdict(a.within_bounds));
     s += &format!(
-        "|FT| within [Bl, Bu], dense grid  {} (worst margin {:.4} dB at {:.3} rad/s)\n",
+        "|FT| within [Bl, Bu], dense grid  {} (worst margin {:.3e} dB at {:.3} rad/s)\n",
         verdict(o.dense_band_excess_db <= 0.0),
         -o.dense_band_excess_db,
         o.dense_band_frequency
@@ -195,6 +207,7 @@ fn summary_json(o: &Outcome, out: &std::path::Path) -> serde_json::Value {
     serde_json::json!({
         "out": out.display().to_string(),
         "k": o.k,
+        "lead_lag": o.lead_lag.to_data(),
         "phases": [o.phases.0, o.phases.1],
         "pair": [o.pair.0, o.pair.1],
         "controller": o.design.controller.to_data(),

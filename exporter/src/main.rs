@@ -2,14 +2,19 @@
 //!
 //! Every file or flag error ends with exit status 2 and one message naming the field.
 
+mod all;
 mod analyze;
 mod design_cmd;
 mod fmu;
 mod fmudoc;
 mod inputs;
+mod modelica;
 mod modeldesc;
 mod paper;
+mod report;
+mod ssp;
 mod step;
+mod svg;
 
 use std::process::ExitCode;
 
@@ -24,6 +29,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Everything from a plant: design, FMUs, SSP, Modelica, report.html, index.md (default out/).
+    All(all::Args),
     /// Robust analysis of a controller K and prefilter F over a plant set.
     Analyze(analyze::Args),
     /// Design K and F automatically (templates, bounds, loop shaping, prefilter, verification).
@@ -41,6 +48,12 @@ enum Command {
 enum Export {
     /// ActuatorLinear.fmu, ActuatorNonlinear.fmu, QftController.fmu, ForceReference.fmu (FMI 2.0 co-simulation).
     Fmu(fmu::Args),
+    /// report.html for a design: Nichols chart, bounds, closed-loop plots, margins, the paper reproduced.
+    Report(all::ReportArgs),
+    /// ClosedLoop.ssp and ClosedLoopNonlinear.ssp (SSP 1.0: reference, controller and plant wired, with ParameterBindings).
+    Ssp(ssp::Args),
+    /// HydraulicQft/package.mo: a self-contained Modelica package with the plants, controller and closed loops.
+    Modelica(modelica::Args),
 }
 
 fn main() -> ExitCode {
@@ -53,7 +66,11 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(&args).map_err(|e| e.to_string()),
         Command::Design(args) => design_cmd::run(&args).map_err(|e| e.to_string()),
         Command::Paper(args) => paper::run(&args).map_err(|e| e.to_string()),
+        Command::All(args) => all::run(&args).map_err(|e| e.to_string()),
         Command::Export(Export::Fmu(args)) => fmu::run(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Report(args)) => all::run_report(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Ssp(args)) => ssp::run(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Modelica(args)) => modelica::run(&args).map_err(|e| e.to_string()),
         Command::Step(args) => step::run(&args).map_err(|e| e.to_string()),
     };
     match result {

@@ -9,7 +9,7 @@ use models::design::Design;
 use models::qft::{self, Options};
 use models::shaping::Structure;
 use models::specs::Specs;
-use models::templates::{Template, high_frequency_spread};
+use models::templates::{Template, high_frequency_spread, polygon_area};
 use serde::Serialize;
 
 use crate::inputs::InputError;
@@ -92,9 +92,23 @@ fn claim(item: String, unit: &'static str, relation: &'static str, paper: f64, o
     Figure { item, unit, relation, paper, ours, difference: ours - paper, tolerance: 0.0, agrees }
 }
 
+/// The outlines of one template: how much the convex hull (the paper's) adds to the non-convex
+/// boundary (the one our bounds use), in deg dB of Nichols-chart area.
+#[derive(Debug, Serialize)]
+struct Outline {
+    w: f64,
+    plants: usize,
+    hull_vertices: usize,
+    boundary_vertices: usize,
+    outline_points: usize,
+    hull_area: f64,
+    boundary_area: f64,
+}
+
 #[derive(Debug, Serialize)]
 struct Report {
     figures: Vec<Figure>,
+    templates: Vec<Outline>,
     /// What the engine says of the PID structure (the paper: infeasible).
     pid: String,
     pid_infeasible: bool,
@@ -161,6 +175,19 @@ fn report() -> Report {
     ] {
         figures.push(figure(name.into(), unit, paper_value, ours, 0.005));
     }
+
+    let templates = Template::at(&plants, &nominal, freqs)
+        .iter()
+        .map(|t| Outline {
+            w: t.w,
+            plants: t.points.len(),
+            hull_vertices: t.hull.len(),
+            boundary_vertices: t.boundary.len(),
+            outline_points: t.outline.len(),
+            hull_area: polygon_area(&t.hull),
+            boundary_area: polygon_area(&t.boundary),
+        })
+        .collect();
 
     // V_inf.
     let (below, above) = high_frequency_spread(&actuator);
@@ -270,7 +297,7 @@ fn report() -> Report {
          --structure pid` refuses it for that reason."
             .into(),
     ];
-    Report { figures, pid: pid_text, pid_infeasible, notes }
+    Report { figures, templates, pid: pid_text, pid_infeasible, notes }
 }
 
 /// Five decimals, or five significant digits for small numbers such as the PDD2 gains.
@@ -297,12 +324,25 @@ pub fn run(args: &Args) -> Result<ExitCode, InputError> {
             if f.agrees { "agrees" } else { "DIFFERS" }
         );
     }
-    out +=
-        &format!("\nPID (paper: infeasible): {} -> {}\n", r.pid, if r.pid_infeasible { "agrees" } else { "DIFFERS" });
+    out += "\nTemplates (3^10 plants): the convex hull (the paper's outline) against the non-convex boundary\n";
+    out += "(ours; areas in deg dB)\n\n  w rad/s | hull vertices  boundary vertices  outline points |  hull area  boundary area\n";
+    for t in &r.templates {
+        out += &format!(
+            "{:>9} | {:>13}  {:>17}  {:>14} | {:>10.2}  {:>13.2}\n",
+            t.w, t.hull_vertices, t.boundary_vertices, t.outline_points, t.hull_area, t.boundary_area
+        );
+    }
+    let pid_verdict = if r.pid_infeasible { "agrees" } else { "DIFFERS (see the notes)" };
+    out += &format!("\nPID (paper: infeasible): {} -> {pid_verdict}\n", r.pid);
     out += "\nWhere the paper is inconsistent or does not hold:\n";
     for n in &r.notes {
         out += &format!("- {n}\n");
     }
     print!("{out}");
     Ok(ExitCode::SUCCESS)
+}
+
+/// The reproduction report as JSON (what `qft paper --json` prints), for the HTML report.
+pub fn reproduction_json() -> serde_json::Value {
+    serde_json::to_value(report()).expect("report serialises")
 }

@@ -1,9 +1,20 @@
 //! `qft step`: the continuous-time closed loop `F(s) T(s)`, `T = G K/(1 + G K)` with the nominal
 //! plant, driven by a reference step. Exact at the samples (the step is held between them), so it
 //! is the reference a co-simulation of the FMUs is checked against.
+//!
+//! `--nonlinear` closes the loop around the nonlinear actuator instead: the compensator
+//! ([`models::compensator::Compensator`], limits +-10 V and anti-windup as in the controller FMU)
+//! and [`models::nonlinear::NonlinearActuator`] (at its operating point) advance together at
+//! the `--dt` communication step, `u` computed from the force of the same instant (no delay)
+//! and held over the step. `F` is the force deviation from the operating point, as the
+//! `ActuatorNonlinear` FMU reports it: the reference of the nonlinear co-simulations and of the
+//! exported Modelica model.
 
 use std::process::ExitCode;
 
+use models::compensator::Compensator;
+use models::error::{DesignError, NonlinearError};
+use models::nonlinear::{NonlinearActuator, NonlinearParams};
 use models::tf::Tf;
 
 use crate::inputs::{InputError, PlantArgs, design};
@@ -28,32 +39,78 @@ pub struct Args {
     /// Print {"t": [...], "F": [...]} instead of a table.
     #[arg(long)]
     json: bool,
+    /// Close the loop around the nonlinear actuator (controller limits +-10 V) instead of G(s).
+    #[arg(long)]
+    nonlinear: bool,
+}
+
+/// The controller output limits of the nonlinear loop: the controller FMU's defaults.
+const U_LIMIT: f64 = 10.0;
+
+/// A failure of `qft step`.
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The nonlinear actuator failed during the run (e.g. the piston left its stroke).
+    #[error("the nonlinear closed loop failed at t = {t} s: {source}")]
+    Nonlinear { t: f64, source: NonlinearError },
+}
+
+/// The nonlinear loop's samples `(t, F - F0)` at `0, dt, ..., n dt`.
+fn nonlinear_loop(
+    d: &models::design::Design,
+    plant: &models::actuator::PlantParams,
+    args: &Args,
+) -> Result<(Vec<f64>, Vec<f64>), StepError> {
+    let n = (args.t_end / args.dt).round() as usize;
+    let fail = |t: f64| move |source: NonlinearError| StepError::Nonlinear { t, source };
+    let mut actuator = NonlinearActuator::new(NonlinearParams::from_linear(plant)).map_err(fail(0.0))?;
+    let mut compensator = Compensator::new(&d.controller, &d.prefilter, -U_LIMIT, U_LIMIT, 0.0, 0.0)
+        .map_err(|e| InputError::Design(DesignError::Lti(e)))?;
+    let r = args.amplitude;
+    let (mut times, mut force) = (vec![0.0], vec![actuator.force_deviation()]);
+    for k in 0..n {
+        let t = k as f64 * args.dt;
+        let y = actuator.force_deviation();
+        let u = compensator.output(r, y, t);
+        actuator.step(u, args.dt).map_err(fail(t))?;
+        compensator.step(r, y, t, args.dt).map_err(|e| InputError::Design(DesignError::Lti(e)))?;
+        times.push((k + 1) as f64 * args.dt);
+        force.push(actuator.force_deviation());
+    }
+    Ok((times, force))
 }
 
 fn flag(flag: &'static str, value: f64, allowed: &'static str) -> InputError {
     InputError::Flag { flag, value: value.to_string(), allowed }
 }
 
-pub fn run(args: &Args) -> Result<ExitCode, InputError> {
+pub fn run(args: &Args) -> Result<ExitCode, StepError> {
     if !args.amplitude.is_finite() {
-        return Err(flag("amplitude", args.amplitude, "give a finite force in N"));
+        return Err(flag("amplitude", args.amplitude, "give a finite force in N").into());
     }
     if !(args.dt.is_finite() && args.dt > 0.0) {
-        return Err(flag("dt", args.dt, "give a sample interval > 0 s"));
+        return Err(flag("dt", args.dt, "give a sample interval > 0 s").into());
     }
     if !(args.t_end.is_finite() && args.t_end >= 0.0 && args.t_end / args.dt <= 1e7) {
-        return Err(flag("t-end", args.t_end, "give an end time >= 0 s and at most 1e7 samples"));
+        return Err(flag("t-end", args.t_end, "give an end time >= 0 s and at most 1e7 samples").into());
     }
     let d = design(&args.design)?;
     let plant = PlantArgs { plant: args.plant.clone(), vary: String::new(), points: 1 }.actuator()?.nominal();
-    let t = plant.tf().series(&d.controller).feedback(&Tf::gain(1.0));
-    let ft = d.prefilter.series(&t).to_ss().map_err(|e| InputError::Design(e.into()))?;
-    let (times, y) = ft.step(args.t_end, args.dt).map_err(|e| InputError::Design(e.into()))?;
-    let force: Vec<f64> = y.iter().map(|v| v * args.amplitude).collect();
+    let (times, force) = if args.nonlinear {
+        nonlinear_loop(&d, &plant, args)?
+    } else {
+        let t = plant.tf().series(&d.controller).feedback(&Tf::gain(1.0));
+        let ft = d.prefilter.series(&t).to_ss().map_err(|e| InputError::Design(e.into()))?;
+        let (times, y) = ft.step(args.t_end, args.dt).map_err(|e| InputError::Design(e.into()))?;
+        (times, y.iter().map(|v| v * args.amplitude).collect())
+    };
     if args.json {
         println!("{}", serde_json::json!({ "t": times, "F": force }));
     } else {
-        println!("closed-loop force for a {} N reference step (nominal plant)", args.amplitude);
+        let plant = if args.nonlinear { "nonlinear actuator, force deviation from F0" } else { "nominal plant" };
+        println!("closed-loop force for a {} N reference step ({plant})", args.amplitude);
         println!("   t s        F N");
         let every = ((0.1 / args.dt).round() as usize).max(1);
         for (t, f) in times.iter().zip(&force).step_by(every) {

@@ -18,8 +18,9 @@
 //!    violated (at most `max_corrections` times).
 //! 5. **Prefilter** ([`crate::prefilter`]): bands from the closed-loop extremes over the plant
 //!    grid at the design and dense frequencies, LP fit.
-//! 6. **Verify**: the full analysis of `K` and `F`; a design that misses any spec is an error,
-//!    never a result.
+//! 6. **Verify**: the full analysis of `K` and `F` (tracking, `|F T|` within the bounds, `M` on
+//!    the dense grid, closed-loop poles of every plant), and `|F T|` within the bounds on the dense
+//!    tracking grid; a design that misses any spec is an error, never a result.
 
 use std::time::Instant;
 
@@ -41,7 +42,7 @@ pub const GUARD_FREQUENCIES: usize = 60;
 /// Dense frequencies of the tracking and prefilter check, log-spaced from the first to the last
 /// design frequency: the range the tracking spec is given for. Above it the closed-loop spread
 /// is the plants' own resonance spread (|L| << 1 there), which no feedback changes.
-pub const DENSE_TRACKING: usize = 300;
+pub const DENSE_TRACKING: usize = 200;
 
 /// Optional weights of the extra spec types, as transfer functions of frequency.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -72,7 +73,8 @@ pub struct Options {
     pub reserve: f64,
     /// Frequencies of the phase pair; `None` picks them (see [`default_pair`]).
     pub pair: Option<(f64, f64)>,
-    /// Corrections allowed after the first shaping; 0 shapes once with no dense check.
+    /// Corrections allowed after the first shaping; with 0, any violation the dense check finds
+    /// is an error.
     pub max_corrections: usize,
     pub weights: Weights,
 }
@@ -116,6 +118,8 @@ pub struct Outcome {
     pub design: Design,
     /// Numerator gains `(k1, k2, k3)`.
     pub k: [f64; 3],
+    /// The lead/lag the engine added to the structure (gain 1 if none).
+    pub lead_lag: Tf,
     /// The phase pair the controller was found at, and its frequencies.
     pub phases: (f64, f64),
     pub pair: (f64, f64),
@@ -155,8 +159,12 @@ fn check_options(specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
     if specs.frequencies.len() < 2 {
         return bad("frequencies", specs.frequencies.len() as f64, "at least 2 design frequencies");
     }
-    if !(1..=7).contains(&o.points) {
-        return bad("points", o.points as f64, "1 to 7 points per parameter");
+    if !(2..=4).contains(&o.points) {
+        return bad(
+            "points",
+            o.points as f64,
+            "2 to 4 points per parameter (a single plant has no uncertainty to design against)",
+        );
     }
     if !(o.phase_step > 0.0 && o.phase_step <= 10.0 && (360.0 / o.phase_step).fract() == 0.0) {
         return bad("phase_step", o.phase_step, "a divisor of 360 degrees, at most 10");
@@ -216,13 +224,13 @@ fn with_frequencies(k: &Tf, f: &Tf, specs: &Specs, freqs: &[f64]) -> Design {
 /// The first violation the dense check finds, as (frequency, kind, excess).
 fn dense_violation(
     dense: &Analysis,
-    tracking: &Analysis,
+    tracking: Option<&Analysis>,
     specs: &Specs,
     reserve: f64,
 ) -> Option<(f64, BoundKind, f64)> {
-    if !dense.stability_met || dense.unstable > 0 {
+    let Some(tracking) = tracking.filter(|_| dense.stability_met && dense.unstable == 0) else {
         return Some((dense.worst_m_frequency, BoundKind::Stability, crate::tf::db(dense.worst_m / specs.m)));
-    }
+    };
     (0..tracking.frequencies.len())
         .map(|i| (tracking.frequencies[i], tracking.spread_db[i] - (1.0 - 0.5 * reserve) * tracking.allowed_db[i]))
         .filter(|&(_, excess)| excess > 0.0)
@@ -282,15 +290,15 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
         time.shaping += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let full = analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), &dense);
-        let tracking = analyze(
-            &plants,
-            &nominal,
-            &with_frequencies(&shaped.controller, &unity, specs, &tracking_grid),
-            &dense[..2],
-        );
+        // The tracking sweep only once the loop is robustly stable: a stability correction
+        // reshapes the loop anyway.
+        let tracking = (full.stability_met && full.unstable == 0).then(|| {
+            let k = with_frequencies(&shaped.controller, &unity, specs, &tracking_grid);
+            analyze(&plants, &nominal, &k, &dense[..2])
+        });
         time.verify += clock.elapsed().as_secs_f64();
-        let Some((w, kind, excess_db)) = dense_violation(&full, &tracking, specs, o.reserve) else {
-            break (shaped, full, tracking);
+        let Some((w, kind, excess_db)) = dense_violation(&full, tracking.as_ref(), specs, o.reserve) else {
+            break (shaped, full, tracking.expect("computed when the loop is stable"));
         };
         if corrections.len() >= o.max_corrections {
             return Err(QftDesignError::NotConverged {
@@ -332,22 +340,23 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
     let result =
         Design { controller: shaped.controller.clone(), prefilter: fit.prefilter.clone(), specs: specs.clone() };
     let analysis = analyze(&plants, &nominal, &result, &dense);
-    let on_dense = analyze(
-        &plants,
-        &nominal,
-        &with_frequencies(&result.controller, &result.prefilter, specs, &tracking_grid),
-        &dense[..2],
-    );
     time.verify += clock.elapsed().as_secs_f64();
-    let band_excess = |a: &Analysis, i: usize| (a.pf_max_db[i] - a.upper_db[i]).max(a.lower_db[i] - a.pf_min_db[i]);
-    let (dense_band_frequency, dense_band_excess_db) = (0..on_dense.frequencies.len())
-        .map(|i| (on_dense.frequencies[i], band_excess(&on_dense, i)))
+    // On the dense tracking grid, |F T| of every plant is |F| times its |T|, whose extremes the
+    // last sweep of the correction loop measured with this same K.
+    let d = &dense_tracking;
+    let band_excess = |i: usize| {
+        let f = result.prefilter.mag_db(d.frequencies[i]);
+        (d.cl_max_db[i] + f - d.upper_db[i]).max(d.lower_db[i] - d.cl_min_db[i] - f)
+    };
+    let (dense_band_frequency, dense_band_excess_db) = (0..d.frequencies.len())
+        .map(|i| (d.frequencies[i], band_excess(i)))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .expect("a dense tracking grid");
     verified(&analysis, specs, dense_band_frequency, dense_band_excess_db)?;
     Ok(Outcome {
         design: result,
         k: shaped.k,
+        lead_lag: shaped.extra.clone(),
         phases: shaped.phases,
         pair,
         corrections,

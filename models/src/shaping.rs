@@ -270,11 +270,11 @@ impl Shaped {
 }
 
 /// First-order lead/lag factors `(s/z + 1)/(s/p + 1)` the engine may add: centres `sqrt(z p)`
-/// of 2 to 200 rad/s, pole/zero ratios 1/8 to 1/2 (lags) and 2 to 8 (leads).
+/// of 2, 5, 10, 20 and 50 rad/s, pole/zero ratios 1/4 and 1/2 (lags), 2 and 4 (leads).
 pub fn lead_lags() -> Vec<Tf> {
     let mut out = Vec::new();
-    for centre in [2.0f64, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0] {
-        for ratio in [0.125f64, 0.25, 0.5, 2.0, 4.0, 8.0] {
+    for centre in [2.0f64, 5.0, 10.0, 20.0, 50.0] {
+        for ratio in [0.25f64, 0.5, 2.0, 4.0] {
             let (z, p) = (centre / ratio.sqrt(), centre * ratio.sqrt());
             out.push(Tf { num: Poly::new(vec![1.0 / z, 1.0]), den: Poly::new(vec![1.0 / p, 1.0]) });
         }

@@ -186,6 +186,14 @@ fn the_reproduction_report_gives_every_figure_with_a_verdict() {
     assert_eq!(verdict("Table 3"), vec![true; 20]);
     assert_eq!(verdict("Table 4"), vec![true; 20]);
     assert_eq!(verdict("template at 5 rad/s"), vec![true; 4]);
+    // The non-convex boundary never exceeds the convex hull, at every design frequency.
+    let outlines = r["templates"].as_array().unwrap();
+    assert_eq!(outlines.len(), 10);
+    for t in outlines {
+        let (hull, boundary) = (t["hull_area"].as_f64().unwrap(), t["boundary_area"].as_f64().unwrap());
+        assert!(boundary > 0.0 && boundary <= hull, "{t}");
+        assert_eq!(t["plants"], 59049);
+    }
     // V_inf: the spread differs, the rise above nominal is the paper's 11.03 dB.
     assert_eq!(verdict("V_inf: high-frequency spread"), vec![false]);
     assert_eq!(verdict("V_inf read as the rise"), vec![true]);

@@ -1,0 +1,162 @@
+//! `qft all`: from a plant to a runnable closed loop in one command. Designs `K` and `F`, then
+//! writes the design, the FMUs, the SSP systems, the Modelica package, the HTML report and an
+//! `index.md` saying what each file is and how to run it, showing each stage and its time.
+//!
+//! Everything is written into a staging folder inside the output folder and moved into place at
+//! the end, so a run that fails leaves no half-written file behind.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use models::actuator::Actuator;
+use models::design::Design;
+use models::qft::{Options, design};
+
+use crate::fmu::{ExportError, export_fmus};
+use crate::inputs::InputError;
+use crate::report::{ReportData, report_html};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Plant file (TOML); default: the paper's actuator.
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
+    /// Output folder, created if missing.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+}
+
+/// Prints one stage's name, runs it, prints its time.
+fn stage<T>(n: usize, of: usize, name: &str, f: impl FnOnce() -> T) -> T {
+    eprint!("[{n}/{of}] {name:<34}");
+    let start = Instant::now();
+    let result = f();
+    eprintln!(" {:>7.2} s", start.elapsed().as_secs_f64());
+    result
+}
+
+fn write(path: &Path, text: &str) -> Result<(), ExportError> {
+    std::fs::write(path, text).map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })
+}
+
+/// The report alone, for an existing design: `qft export report`.
+#[derive(clap::Args, Debug)]
+pub struct ReportArgs {
+    /// `paper` or a design JSON file.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    design: String,
+    /// Plant file (TOML); default: the paper's actuator.
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
+    /// Output folder, created if missing.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+}
+
+fn actuator(plant: &Option<PathBuf>) -> Result<Actuator, InputError> {
+    Ok(match plant {
+        Some(path) => Actuator::from_file(path)?,
+        None => Actuator::paper(),
+    })
+}
+
+/// Writes `report.html` for a design, atomically.
+fn write_report(design: &Design, actuator: &Actuator, failure: Option<String>, out: &Path) -> Result<PathBuf, ExportError> {
+    let data = ReportData::new(design, actuator, failure);
+    let html = report_html(&data, &crate::paper::reproduction_json());
+    let path = out.join("report.html");
+    let tmp = out.join(".report.html.tmp");
+    write(&tmp, &html)?;
+    std::fs::rename(&tmp, &path).map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })?;
+    Ok(path)
+}
+
+pub fn run_report(args: &ReportArgs) -> Result<ExitCode, ExportError> {
+    let design = crate::inputs::design(&args.design)?;
+    let actuator = actuator(&args.plant)?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| ExportError::Write { path: args.out.display().to_string(), message: e.to_string() })?;
+    println!("wrote {}", write_report(&design, &actuator, None, &args.out)?.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
+    let actuator = actuator(&args.plant)?;
+    let out = &args.out;
+    std::fs::create_dir_all(out).map_err(|e| ExportError::Write { path: out.display().to_string(), message: e.to_string() })?;
+    let staging = out.join(format!(".qft-all-{}", std::process::id()));
+    std::fs::create_dir_all(&staging)
+        .map_err(|e| ExportError::Write { path: staging.display().to_string(), message: e.to_string() })?;
+    let result = build(&actuator, &staging);
+    let outcome = result.and_then(|designed| publish(&staging, out).map(|()| designed));
+    let _ = std::fs::remove_dir_all(&staging);
+    let designed = outcome?;
+    println!("wrote {} (see {})", out.display(), out.join("index.md").display());
+    Ok(if designed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// Writes every file into `dir`; `Ok(false)` when no design meets the specs (only the report
+/// is written then, saying which spec failed where).
+fn build(actuator: &Actuator, dir: &Path) -> Result<bool, ExportError> {
+    const STAGES: usize = 6;
+    let outcome = stage(1, STAGES, "design (templates .. verify)", || design(actuator, &models::specs::Specs::paper(), &Options::default()));
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(why) => {
+            eprintln!("qft: no design meets the specs: {why}");
+            let reference = Design::paper();
+            let failure = format!("{why}. The plots show the paper's design on this plant for reference.");
+            stage(2, 2, "report.html", || write_report(&reference, actuator, Some(failure), dir))?;
+            return Ok(false);
+        }
+    };
+    let d = &outcome.design;
+    write(&dir.join("design.json"), &d.to_json())?;
+    stage(2, STAGES, "FMUs", || export_fmus(d, actuator, dir))?;
+    stage(3, STAGES, "SSP systems", || crate::ssp::export_ssp(d, actuator, dir))?;
+    stage(4, STAGES, "Modelica package", || crate::modelica::export_modelica(d, actuator, dir))?;
+    stage(5, STAGES, "report.html", || write_report(d, actuator, None, dir))?;
+    stage(6, STAGES, "index.md", || write(&dir.join("index.md"), &index_md()))?;
+    Ok(true)
+}
+
+/// Moves every entry of `staging` into `out`, replacing what was there.
+fn publish(staging: &Path, out: &Path) -> Result<(), ExportError> {
+    let entries = std::fs::read_dir(staging)
+        .map_err(|e| ExportError::Write { path: staging.display().to_string(), message: e.to_string() })?;
+    for entry in entries.flatten() {
+        let target = out.join(entry.file_name());
+        if target.is_dir() {
+            let _ = std::fs::remove_dir_all(&target);
+        }
+        std::fs::rename(entry.path(), &target)
+            .map_err(|e| ExportError::Write { path: target.display().to_string(), message: e.to_string() })?;
+    }
+    Ok(())
+}
+
+fn index_md() -> String {
+    "# hydraulic-qft output\n\n\
+     | file | what it is |\n|---|---|\n\
+     | `design.json` | controller K(s) and prefilter F(s) (descending powers of s) and the specs they meet |\n\
+     | `ActuatorLinear.fmu` | FMI 2.0 co-simulation FMU of the linearised actuator G(s): input `V` [V], output `F` [N] |\n\
+     | `ActuatorNonlinear.fmu` | the nonlinear actuator (valve, orifices, chambers, mechanics): `V` -> `F` (deviation from the operating point) |\n\
+     | `QftController.fmu` | u = sat(K (F r - y)): inputs `r`, `y` [N], output `u` [V] |\n\
+     | `ForceReference.fmu` | reference force source (step, ramp, sine, multi-step): output `r` [N] |\n\
+     | `ClosedLoop.ssp` | SSP 1.0 system: reference -> controller -> linear plant, F fed back |\n\
+     | `ClosedLoopNonlinear.ssp` | the same with the nonlinear plant |\n\
+     | `HydraulicQft/` | self-contained Modelica package with the models and `ClosedLoop` examples |\n\
+     | `report.html` | the design report: Nichols chart, bounds, closed-loop plots, spec margins, the paper reproduced |\n\n\
+     ## Run it\n\n\
+     ```sh\n\
+     # fmpy (pip install fmpy)\n\
+     fmpy simulate ActuatorLinear.fmu\n\
+     python -c \"from fmpy.ssp.simulation import simulate_ssp; r = simulate_ssp('ClosedLoop.ssp', stop_time=3, step_size=1e-3); print(r['plant.F'][-1])\"\n\
+     # libcosim (pip install libcosimpy)\n\
+     python -c \"from libcosimpy.CosimExecution import CosimExecution; e = CosimExecution.from_ssp_file('ClosedLoop.ssp', step_size=int(1e6)); e.simulate_until(int(3e9))\"\n\
+     # a Modelica tool, e.g. OpenModelica: load HydraulicQft/package.mo and simulate HydraulicQft.ClosedLoop\n\
+     omc --simulate HydraulicQft/package.mo  # or: in OMEdit, open the package and simulate ClosedLoop\n\
+     ```\n"
+        .to_string()
+}

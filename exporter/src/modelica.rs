@@ -1,0 +1,172 @@
+//! `qft export modelica`: a self-contained Modelica package `HydraulicQft` (one `package.mo`,
+//! no Modelica Standard Library) with the linear and nonlinear actuator, the QFT controller
+//! (prefilter and controller as state-space blocks, saturation, anti-windup), a reference step
+//! and the closed loops `Examples.ClosedLoop` and `Examples.ClosedLoopNonlinear`.
+//!
+//! The package text is `modelica/package.mo`; the design's coefficients and the plant's
+//! parameters are filled in as the default parameter values. The folder is written next to its
+//! final place and renamed into it, so an export never leaves a half-written package.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use models::actuator::{Actuator, Param, PlantParams};
+use models::design::Design;
+use models::nonlinear::NonlinearParams;
+
+use crate::fmu::ExportError;
+use crate::inputs::{InputError, design};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// `paper` (the paper's K and F) or a design JSON file.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    design: String,
+    /// Plant file (TOML); its nominal values become the plants' parameter defaults. Default: the paper's actuator.
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
+    /// Output folder, created if missing; the package is DIR/HydraulicQft/package.mo.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+}
+
+/// The package's name and folder.
+pub const PACKAGE: &str = "HydraulicQft";
+
+const TEMPLATE: &str = include_str!("modelica/package.mo");
+
+pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
+    let design = design(&args.design)?;
+    let actuator = match &args.plant {
+        Some(path) => Actuator::from_file(path).map_err(InputError::from)?,
+        None => Actuator::paper(),
+    };
+    println!("wrote {}", export_modelica(&design, &actuator, &args.out)?.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A Modelica real literal that reads back as the same f64.
+fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn array(c: &[f64]) -> String {
+    format!("{{{}}}", c.iter().map(|&x| num(x)).collect::<Vec<_>>().join(", "))
+}
+
+/// A unit of the plant files in Modelica's syntax (`m^3/(Pa s)` is `m3/(Pa.s)`).
+fn modelica_unit(unit: &str) -> String {
+    unit.replace('^', "").replace(' ', ".")
+}
+
+fn parameter(name: &str, unit: Option<&str>, value: f64, description: &str) -> String {
+    let unit = unit.map(|u| format!("(unit = \"{}\")", modelica_unit(u))).unwrap_or_default();
+    format!("    parameter Real {name}{unit} = {} \"{description}\";", num(value))
+}
+
+/// The ten Table-1 parameters at `p`.
+fn linear_parameters(p: &PlantParams) -> String {
+    let lines: Vec<String> =
+        Param::ALL.iter().map(|&q| parameter(q.name(), Some(q.unit()), p.get(q), q.description())).collect();
+    lines.join("\n")
+}
+
+/// The nonlinear actuator's extras, named as in ActuatorNonlinear.fmu.
+fn extra_parameters(p: &NonlinearParams) -> String {
+    let extras: [(&str, Option<&str>, f64, &str); 10] = [
+        ("Ps", Some("Pa"), p.ps, "supply pressure, absolute"),
+        ("Pr", Some("Pa"), p.pr, "return pressure, absolute"),
+        ("rho", Some("kg/m^3"), p.rho, "oil density"),
+        ("beta", Some("Pa"), p.beta, "effective bulk modulus (oil, hoses, entrained air)"),
+        ("Cd", None, p.cd, "orifice discharge coefficient"),
+        ("V_max", Some("V"), p.v_max, "valve input saturation"),
+        ("xdb", Some("m"), p.xdb, "spool dead band, half width"),
+        ("p_min", Some("Pa"), p.p_min, "lowest chamber pressure (cavitation floor), absolute"),
+        ("p_max", Some("Pa"), p.p_max, "highest chamber pressure (relief setting), absolute"),
+        ("dp_lam", Some("Pa"), p.dp_lam, "pressure drop below which the orifice law turns laminar"),
+    ];
+    let lines: Vec<String> = extras.iter().map(|&(n, u, v, d)| parameter(n, u, v, d)).collect();
+    lines.join("\n")
+}
+
+/// The text of `package.mo` for a design and plant.
+pub fn package_text(design: &Design, actuator: &Actuator) -> String {
+    let nominal = actuator.nominal();
+    TEMPLATE
+        .replace("@K_NUM@", &array(design.controller.num.coeffs()))
+        .replace("@K_DEN@", &array(design.controller.den.coeffs()))
+        .replace("@F_NUM@", &array(design.prefilter.num.coeffs()))
+        .replace("@F_DEN@", &array(design.prefilter.den.coeffs()))
+        .replace("@LINEAR_PARAMS@", &linear_parameters(&nominal))
+        .replace("@EXTRA_PARAMS@", &extra_parameters(&NonlinearParams::from_linear(&nominal)))
+        .replace("@VERSION@", env!("CARGO_PKG_VERSION"))
+}
+
+fn write_error(path: &Path, e: impl std::fmt::Display) -> ExportError {
+    ExportError::Write { path: path.display().to_string(), message: e.to_string() }
+}
+
+/// Writes `out/HydraulicQft/package.mo` (and `package.order`), replacing an earlier export
+/// whole; returns the package folder.
+pub fn export_modelica(design: &Design, actuator: &Actuator, out: &Path) -> Result<PathBuf, ExportError> {
+    std::fs::create_dir_all(out).map_err(|e| write_error(out, e))?;
+    let target = out.join(PACKAGE);
+    let staging = out.join(format!(".{PACKAGE}.tmp-{}", std::process::id()));
+    let old = out.join(format!(".{PACKAGE}.old-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&staging);
+    std::fs::create_dir(&staging).map_err(|e| write_error(out, e))?;
+    let written = (|| -> std::io::Result<()> {
+        std::fs::write(staging.join("package.mo"), package_text(design, actuator))?;
+        std::fs::write(
+            staging.join("package.order"),
+            "ForceStep\nTransferFunction\nQftController\nActuatorLinear\nActuatorNonlinear\nExamples\n",
+        )?;
+        Ok(())
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(write_error(&target.join("package.mo"), e));
+    }
+    // Move an earlier export aside, put the new one in its place, then drop the old one.
+    let had_old = target.exists();
+    if had_old {
+        if let Err(e) = std::fs::rename(&target, &old) {
+            let _ = std::fs::remove_dir_all(&staging);
+            return Err(write_error(&target, e));
+        }
+    }
+    if let Err(e) = std::fs::rename(&staging, &target) {
+        if had_old {
+            let _ = std::fs::rename(&old, &target);
+        }
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(write_error(&target, e));
+    }
+    if had_old && std::fs::remove_dir_all(&old).is_err() {
+        let _ = std::fs::remove_file(&old);
+    }
+    Ok(target)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_placeholder_is_filled() {
+        let text = package_text(&Design::paper(), &Actuator::paper());
+        assert!(!text.contains('@'), "{}", &text[text.find('@').unwrap()..][..80]);
+        assert!(text.contains("parameter Real Kp(unit = \"m3/(Pa.s)\") = 2.5e-12"));
+        assert!(text.contains("parameter Real beta(unit = \"Pa\") = 200000000.0"));
+        assert!(text.contains("experiment(StartTime = 0, StopTime = 3, Interval = 0.001"));
+        let k = Design::paper().controller.num.coeffs().to_vec();
+        assert!(text.contains(&format!("K_num[:] = {}", array(&k))));
+    }
+
+    #[test]
+    fn units_read_as_modelica_units() {
+        assert_eq!(modelica_unit("m^3/(Pa s)"), "m3/(Pa.s)");
+        assert_eq!(modelica_unit("N s/m"), "N.s/m");
+        assert_eq!(modelica_unit("kg/m^3"), "kg/m3");
+    }
+}

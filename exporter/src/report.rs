@@ -1,0 +1,373 @@
+//! `report.html`: one self-contained page (inline SVG, no network) a control engineer reads to
+//! judge a design: the Nichols chart with templates, bounds, U-contour and the nominal loop; the
+//! closed-loop magnitudes of the plant set against the tracking bounds, with and without the
+//! prefilter; the step responses; the prefilter fit; the spec table with margins; and the
+//! reproduction of the paper's figures.
+
+use std::fmt::Write as _;
+
+use models::actuator::{Actuator, Param, PlantParams, grid};
+use models::analysis::{Analysis, analyze, dense_grid};
+use models::bounds::{Bound, SCAN_DB, Spec, u_contour};
+use models::design::Design;
+use models::templates::{Template, high_frequency_spread};
+use models::tf::{Tf, db, logspace};
+
+use crate::fmudoc::escape;
+use crate::svg::{Label, Plot, Series, Style};
+
+const COLORS: [&str; 10] =
+    ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
+
+/// Everything the page shows, computed once.
+pub struct ReportData<'a> {
+    pub design: &'a Design,
+    pub actuator: &'a Actuator,
+    /// The robust analysis on the full grid.
+    pub analysis: Analysis,
+    /// The plant set drawn in the Bode and step plots (3^5 over ke, Ks, Kp, C, d, as the paper's
+    /// figures 9 to 11).
+    pub shown: Vec<PlantParams>,
+    /// Why the design is not delivered, when it is not.
+    pub failure: Option<String>,
+}
+
+impl<'a> ReportData<'a> {
+    /// Analyses `design` over the full 3^10 grid of `actuator`.
+    pub fn new(design: &'a Design, actuator: &'a Actuator, failure: Option<String>) -> ReportData<'a> {
+        let plants = grid(actuator, &Param::ALL, 3).expect("3 points is a valid grid");
+        let analysis = analyze(&plants, &actuator.nominal(), design, &dense_grid(2000));
+        let five = Param::parse_list("ke,Ks,Kp,C,d").expect("known names");
+        let shown = grid(actuator, &five, 3).expect("3 points is a valid grid");
+        ReportData { design, actuator, analysis, shown, failure }
+    }
+}
+
+/// Phase of `z` in degrees, unwrapped against `previous` (continuous along a curve).
+fn unwrap(phase: f64, previous: Option<f64>) -> f64 {
+    let mut p = phase;
+    if let Some(prev) = previous {
+        while p - prev > 180.0 {
+            p -= 360.0;
+        }
+        while p - prev < -180.0 {
+            p += 360.0;
+        }
+    }
+    p
+}
+
+/// The Nichols chart: the nominal loop, the templates of the loop at the design frequencies
+/// (convex hull and non-convex boundary), the combined tracking and stability bounds, the U-contour.
+fn nichols(d: &ReportData) -> String {
+    let nominal = d.actuator.nominal();
+    let k = &d.design.controller;
+    let specs = &d.design.specs;
+    let l0 = nominal.tf().series(k);
+    let mut prev = None;
+    let curve: Vec<(f64, f64)> = logspace(0.01, 1000.0, 1500)
+        .into_iter()
+        .map(|w| {
+            let z = l0.freqresp(w);
+            let p = unwrap(z.arg().to_degrees(), prev.or(Some(-90.0)));
+            prev = Some(p);
+            (p, db(z.norm()))
+        })
+        .collect();
+    let plants = grid(d.actuator, &Param::ALL, 3).expect("valid grid");
+    let templates = Template::at(&plants, &nominal, &specs.frequencies);
+    let mut series = Vec::new();
+    let mut labels = Vec::new();
+    let allowed = specs.allowed_db();
+    for (i, t) in templates.iter().enumerate() {
+        let color = COLORS[i % COLORS.len()];
+        // The loop template is the plant template moved by K(jw); anchor its nominal point on L0.
+        let kg = db(k.freqresp(t.w).norm());
+        let here = curve_point(&l0, t.w);
+        let shift = |pts: &[(f64, f64)]| -> Vec<(f64, f64)> {
+            pts.iter().map(|&(p, g)| (here.0 + (p - t.nominal.0), g + kg)).collect()
+        };
+        series.push(Series::many("", color, Style::Polygon, vec![shift(&t.hull)]));
+        series.push(Series::many("", color, Style::Line { width: 1.0, dashed: true }, vec![closed(shift(&t.boundary))]));
+        let tracking = Bound::new(Spec::Tracking { allowed_db: allowed[i] }, t, 2.0, 0.1);
+        let stability = Bound::new(Spec::Stability { m: specs.m }, t, 2.0, 0.1);
+        series.push(Series::many(
+            &format!("bound, w = {} rad/s", t.w),
+            color,
+            Style::Markers { radius: 1.2 },
+            vec![bound_edges(&[tracking, stability])],
+        ));
+        labels.push(Label { at: here, text: format!("{}", t.w) });
+    }
+    let spread = high_frequency_spread(d.actuator);
+    let u = u_contour(specs.m, spread, 2.0);
+    series.push(Series::many("U-contour", "#000000", Style::Markers { radius: 1.2 }, vec![bound_edges(&[u])]));
+    series.push(Series::line("nominal loop L0 = G0 K", "#000000", curve.clone()));
+    let marks: Vec<(f64, f64)> = specs.frequencies.iter().map(|&w| curve_point(&l0, w)).collect();
+    series.push(Series::many("design frequencies", "#000000", Style::Markers { radius: 4.0 }, vec![marks]));
+    Plot {
+        title: "Nichols chart: loop templates, bounds, U-contour and nominal loop".into(),
+        x_label: "open-loop phase (deg)".into(),
+        y_label: "open-loop gain (dB)".into(),
+        x_log: false,
+        x_range: (-360.0, 0.0),
+        y_range: (-40.0, 120.0),
+        series,
+        labels,
+    }
+    .to_svg()
+}
+
+/// A polygon's vertices with the first repeated at the end.
+fn closed(mut pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    if let Some(&first) = pts.first() {
+        pts.push(first);
+    }
+    pts
+}
+
+/// The nominal loop at `w` on the chart, with the phase in (-360, 0].
+fn curve_point(l0: &Tf, w: f64) -> (f64, f64) {
+    let z = l0.freqresp(w);
+    let mut p = z.arg().to_degrees();
+    if p > 0.0 {
+        p -= 360.0;
+    }
+    (p, db(z.norm()))
+}
+
+/// The edges of the region the bounds forbid together: at each phase of the grid, the ends of
+/// the allowed gain intervals of all of them intersected, inside the scanned gain range.
+fn bound_edges(bounds: &[Bound]) -> Vec<(f64, f64)> {
+    let first = &bounds[0];
+    let mut edges = Vec::new();
+    for &phase in &first.phases {
+        let mut allowed = first.allowed_at(phase);
+        for b in &bounds[1..] {
+            allowed = models::bounds::intersect(&allowed, &b.allowed_at(phase));
+        }
+        for iv in allowed {
+            for g in [iv.lo, iv.hi] {
+                if g > SCAN_DB.0 && g < SCAN_DB.1 {
+                    edges.push((phase, g));
+                }
+            }
+        }
+    }
+    edges
+}
+
+/// Closed-loop magnitude of the shown plants, with or without the prefilter, against Bu and Bl.
+fn bode(d: &ReportData, prefilter: bool) -> String {
+    let w = logspace(0.1, 1000.0, 200);
+    let f = &d.design.prefilter;
+    let parts: Vec<Vec<(f64, f64)>> = d
+        .shown
+        .iter()
+        .map(|p| {
+            let t = p.tf().series(&d.design.controller).feedback(&Tf::gain(1.0));
+            let t = if prefilter { f.series(&t) } else { t };
+            w.iter().map(|&x| (x, t.mag_db(x))).collect()
+        })
+        .collect();
+    let bound = |tf: &Tf| w.iter().map(|&x| (x, tf.mag_db(x))).collect::<Vec<_>>();
+    let specs = &d.design.specs;
+    let marks = |tf: &Tf| specs.frequencies.iter().map(|&x| (x, tf.mag_db(x))).collect::<Vec<_>>();
+    let name = if prefilter { "|F T| of each plant" } else { "|T| of each plant" };
+    Plot {
+        title: format!(
+            "Closed-loop magnitude of {} plants {} prefilter",
+            d.shown.len(),
+            if prefilter { "with" } else { "without" }
+        ),
+        x_label: "frequency (rad/s)".into(),
+        y_label: "magnitude (dB)".into(),
+        x_log: true,
+        x_range: (0.1, 1000.0),
+        y_range: (-160.0, 20.0),
+        series: vec![
+            Series::many(name, "#1f77b4", Style::Line { width: 0.8, dashed: false }, parts).with_opacity(0.35),
+            Series::line("upper bound |Bu|", "#d62728", bound(&specs.upper)),
+            Series::line("lower bound |Bl|", "#2ca02c", bound(&specs.lower)),
+            Series::many("design frequencies", "#000000", Style::Markers { radius: 3.0 }, vec![marks(&specs.upper), marks(&specs.lower)]),
+        ],
+        labels: vec![],
+    }
+    .to_svg()
+}
+
+/// Unit step responses of `F T` for the shown plants.
+fn steps(d: &ReportData) -> String {
+    let (t_end, dt) = (2.0, 1e-2);
+    let parts: Vec<Vec<(f64, f64)>> = d
+        .shown
+        .iter()
+        .filter_map(|p| {
+            let t = p.tf().series(&d.design.controller).feedback(&Tf::gain(1.0));
+            let (time, y) = d.design.prefilter.series(&t).to_ss().ok()?.step(t_end, dt).ok()?;
+            Some(time.into_iter().zip(y).collect())
+        })
+        .collect();
+    Plot {
+        title: format!("Unit step responses F T of {} plants", d.shown.len()),
+        x_label: "time (s)".into(),
+        y_label: "force / reference (N/N)".into(),
+        x_log: false,
+        x_range: (0.0, t_end),
+        y_range: (0.0, 1.4),
+        series: vec![Series::many("F T step of each plant", "#1f77b4", Style::Line { width: 0.8, dashed: false }, parts)
+            .with_opacity(0.35)],
+        labels: vec![],
+    }
+    .to_svg()
+}
+
+/// The prefilter's target at the design frequencies (the centre of the allowed band, as the
+/// paper builds it) against what the fitted `F` achieves.
+fn prefilter_fit(d: &ReportData) -> String {
+    let a = &d.analysis;
+    let target: Vec<(f64, f64)> = (0..a.frequencies.len())
+        .map(|i| (a.frequencies[i], 0.5 * ((a.upper_db[i] - a.cl_max_db[i]) + (a.lower_db[i] - a.cl_min_db[i]))))
+        .collect();
+    let w = logspace(0.01, 1000.0, 300);
+    let achieved: Vec<(f64, f64)> = w.iter().map(|&x| (x, d.design.prefilter.mag_db(x))).collect();
+    Plot {
+        title: "Prefilter: target attenuation and the fitted F".into(),
+        x_label: "frequency (rad/s)".into(),
+        y_label: "|F| (dB)".into(),
+        x_log: true,
+        x_range: (0.01, 1000.0),
+        y_range: (-80.0, 10.0),
+        series: vec![
+            Series::line("achieved |F(jw)|", "#1f77b4", achieved),
+            Series::many("target (centre of the band)", "#d62728", Style::Markers { radius: 4.0 }, vec![target]),
+        ],
+        labels: vec![],
+    }
+    .to_svg()
+}
+
+/// A dB figure: four decimals, or two significant digits when smaller than that shows.
+fn db_text(x: f64) -> String {
+    if x != 0.0 && x.abs() < 5e-4 { format!("{x:.1e}") } else { format!("{x:.4}") }
+}
+
+fn verdict(ok: bool) -> &'static str {
+    if ok { "<td class=\"ok\">met</td>" } else { "<td class=\"bad\">NOT MET</td>" }
+}
+
+/// The spec table with margins, one row per design frequency, then the global checks.
+fn spec_table(a: &Analysis) -> String {
+    let mut s = String::from(
+        "<table><tr><th>w (rad/s)</th><th>spread (dB)</th><th>allowed (dB)</th><th>margin (dB)</th>\
+         <th>tracking</th><th>|FT| max - |Bu| (dB)</th><th>|Bl| - |FT| min (dB)</th><th>within bounds</th></tr>\n",
+    );
+    for i in 0..a.frequencies.len() {
+        let over_upper = a.pf_max_db[i] - a.upper_db[i];
+        let under_lower = a.lower_db[i] - a.pf_min_db[i];
+        let _ = writeln!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td>{}<td>{}</td><td>{}</td>{}</tr>",
+            a.frequencies[i],
+            db_text(a.spread_db[i]),
+            db_text(a.allowed_db[i]),
+            db_text(a.allowed_db[i] - a.spread_db[i]),
+            verdict(a.spread_db[i] <= a.allowed_db[i]),
+            db_text(over_upper),
+            db_text(under_lower),
+            verdict(over_upper <= 0.0 && under_lower <= 0.0)
+        );
+    }
+    s += "</table>\n<table><tr><th>check</th><th>value</th><th>bound</th><th>verdict</th></tr>\n";
+    let _ = writeln!(
+        s,
+        "<tr><td>worst |L/(1+L)| over {} plants, {} frequencies</td><td>{:.4} at {:.2} rad/s</td><td>{}</td>{}</tr>",
+        a.plants,
+        a.dense,
+        a.worst_m,
+        a.worst_m_frequency,
+        a.m_bound,
+        verdict(a.stability_met)
+    );
+    let _ = writeln!(s, "<tr><td>plants with an unstable closed loop</td><td>{}</td><td>0</td>{}</tr>", a.unstable, verdict(a.unstable == 0));
+    let rad = |w: Option<f64>| w.map_or("none".into(), |w| format!("{w:.3} rad/s"));
+    let _ = writeln!(s, "<tr><td>nominal crossover</td><td>{}</td><td></td><td></td></tr>", rad(a.crossover_rad_s));
+    let _ = writeln!(s, "<tr><td>nominal -3 dB bandwidth</td><td>{}</td><td></td><td></td></tr>", rad(a.bandwidth_rad_s));
+    s + "</table>\n"
+}
+
+/// A JSON number for the table: five significant digits for small ones (the PDD2 gains), six
+/// decimals otherwise, trailing zeros dropped.
+fn number(v: &serde_json::Value) -> String {
+    match v.as_f64() {
+        Some(x) if x != 0.0 && x.abs() < 1e-3 => format!("{x:.4e}"),
+        Some(x) => format!("{x:.6}").trim_end_matches('0').trim_end_matches('.').to_string(),
+        None => v.to_string(),
+    }
+}
+
+/// The reproduction table, from the figures `qft paper` computes.
+fn reproduction(figures: &serde_json::Value) -> String {
+    let mut s = String::from(
+        "<table><tr><th>figure</th><th>unit</th><th>paper</th><th>ours</th><th>difference</th><th>verdict</th></tr>\n",
+    );
+    for f in figures["figures"].as_array().into_iter().flatten() {
+        let agrees = f["agrees"].as_bool().unwrap_or(false);
+        let _ = writeln!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>{}</tr>",
+            escape(f["item"].as_str().unwrap_or("")),
+            escape(f["unit"].as_str().unwrap_or("")),
+            number(&f["paper"]),
+            number(&f["ours"]),
+            number(&f["difference"]),
+            if agrees { "<td class=\"ok\">agrees</td>" } else { "<td class=\"bad\">differs</td>" }
+        );
+    }
+    s += "</table>\n<ul>\n";
+    for n in figures["notes"].as_array().into_iter().flatten() {
+        let _ = writeln!(s, "<li>{}</li>", escape(n.as_str().unwrap_or("")));
+    }
+    s + "</ul>\n"
+}
+
+fn tf_html(name: &str, t: &Tf) -> String {
+    let c = |p: &models::poly::Poly| p.coeffs().iter().map(|x| format!("{x:.6e}")).collect::<Vec<_>>().join(", ");
+    format!("<p><b>{name}</b>: num = [{}], den = [{}] (descending powers of s)</p>\n", c(&t.num), c(&t.den))
+}
+
+/// The page. `reproduction` is the JSON of `qft paper --json`.
+pub fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String {
+    let a = &d.analysis;
+    let all_met = a.tracking_met && a.within_bounds && a.stability_met && a.unstable == 0 && d.failure.is_none();
+    let status = match &d.failure {
+        Some(why) => format!("<p class=\"bad\"><b>No design meets the specs.</b> {}</p>", escape(why)),
+        None if all_met => "<p class=\"ok\"><b>Every spec is met</b> on the full 3^10 plant grid.</p>".into(),
+        None => "<p class=\"bad\"><b>Some specs are not met</b>: see the spec table.</p>".into(),
+    };
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>QFT design report</title>\n<style>\
+         body{{font-family:sans-serif;max-width:70em;margin:1em auto;padding:0 1em}}\
+         table{{border-collapse:collapse;margin:0.5em 0}}td,th{{border:1px solid #ccc;padding:2px 6px;text-align:right}}\
+         .ok{{color:#176d22}}.bad{{color:#b00020}}svg{{display:block;margin:1em 0}}</style></head><body>\n\
+         <h1>QFT design report: hydraulic force actuator</h1>\n{status}\n\
+         <section id=\"design\"><h2>Design</h2>\n{k}{f}</section>\n\
+         <section id=\"specs\"><h2>Specs and margins</h2>\n{table}</section>\n\
+         <section id=\"nichols\"><h2>Nichols chart</h2>\n<p>Templates of the loop L = G K at the design frequencies \
+         (filled: convex hull; dashed: non-convex boundary), the combined tracking and stability bounds (dots), the \
+         U-contour, and the nominal loop with the design frequencies marked.</p>\n{nichols}</section>\n\
+         <section id=\"closed-loop\"><h2>Closed-loop magnitude</h2>\n{bode_t}{bode_ft}</section>\n\
+         <section id=\"steps\"><h2>Step responses</h2>\n{steps}</section>\n\
+         <section id=\"prefilter\"><h2>Prefilter fit</h2>\n{pf}</section>\n\
+         <section id=\"reproduction\"><h2>Reproduction of the paper</h2>\n{repro}</section>\n</body></html>\n",
+        k = tf_html("K(s)", &d.design.controller),
+        f = tf_html("F(s)", &d.design.prefilter),
+        table = spec_table(a),
+        nichols = nichols(d),
+        bode_t = bode(d, false),
+        bode_ft = bode(d, true),
+        steps = steps(d),
+        pf = prefilter_fit(d),
+        repro = reproduction(reproduction_json),
+    )
+}

@@ -1,0 +1,340 @@
+//! `qft export ssp`: the closed loop as SSP 1.0 systems, `ClosedLoop.ssp` (linear plant) and
+//! `ClosedLoopNonlinear.ssp` (nonlinear plant).
+//!
+//! Each is a zip holding `SystemStructure.ssd` and the four FMUs of [`crate::fmu::export_fmus`]
+//! under `resources/`. The system has three components, `reference` (ForceReference),
+//! `controller` (QftController) and `plant` (ActuatorLinear or ActuatorNonlinear), wired
+//! `reference.r -> controller.r`, `controller.u -> plant.V`, `plant.F -> controller.y`. Every
+//! input and output of an FMU is a connector with its unit; every parameter is bound to the
+//! export's value by an inline `ssv:ParameterSet` (the design's coefficients and limits, the
+//! plant's parameters, a 1000 N reference step at t = 0). The FMUs' start values carry the same
+//! values, so a tool that ignores ParameterBindings (fmpy) runs the same system; one that applies
+//! them (libcosim) can be given another design by editing the SSD alone.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use models::actuator::Actuator;
+use models::design::Design;
+use models::fmi2::info::{Causality, ModelInfo, UNITS, Unit};
+use quick_xml::Writer;
+use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
+use zip::write::SimpleFileOptions;
+
+use crate::fmu::{ExportError, export_fmus};
+use crate::inputs::{InputError, design};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// `paper` (the paper's K and F) or a design JSON file.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    design: String,
+    /// Plant file (TOML); its nominal values parameterise the plant. Default: the paper's actuator.
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
+    /// Output folder, created if missing.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    out: PathBuf,
+}
+
+const SSD_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+const SSC_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+const SSV_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
+
+/// Simulated time of the DefaultExperiment, s.
+const STOP_TIME: f64 = 3.0;
+
+/// Which plant closes the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Plant {
+    Linear,
+    Nonlinear,
+}
+
+impl Plant {
+    /// The file name of the system.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            Plant::Linear => "ClosedLoop.ssp",
+            Plant::Nonlinear => "ClosedLoopNonlinear.ssp",
+        }
+    }
+
+    fn system_name(self) -> &'static str {
+        match self {
+            Plant::Linear => "ClosedLoop",
+            Plant::Nonlinear => "ClosedLoopNonlinear",
+        }
+    }
+
+    fn info(self, actuator: &Actuator) -> ModelInfo {
+        match self {
+            Plant::Linear => models::fmu::actuator_linear::info(actuator),
+            Plant::Nonlinear => models::fmu::actuator_nonlinear::info(actuator),
+        }
+    }
+}
+
+pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
+    let design = design(&args.design)?;
+    let actuator = match &args.plant {
+        Some(path) => Actuator::from_file(path).map_err(InputError::from)?,
+        None => Actuator::paper(),
+    };
+    for path in export_ssp(&design, &actuator, &args.out)? {
+        println!("wrote {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn write_error(path: &Path, e: impl std::fmt::Display) -> ExportError {
+    ExportError::Write { path: path.display().to_string(), message: e.to_string() }
+}
+
+/// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`. The FMUs are exported into
+/// a staging folder inside `out` and both archives are written to temporary files there; only
+/// when both are complete are they renamed into place, and the staging folder is always removed.
+pub fn export_ssp(design: &Design, actuator: &Actuator, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
+    std::fs::create_dir_all(out).map_err(|e| write_error(out, e))?;
+    let staging = out.join(format!(".ssp-staging-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&staging);
+    // A folder we cannot create anything in is reported by its own name.
+    std::fs::create_dir(&staging).map_err(|e| write_error(out, e))?;
+    let result = stage(design, actuator, out, &staging);
+    let _ = std::fs::remove_dir_all(&staging);
+    result
+}
+
+fn stage(design: &Design, actuator: &Actuator, out: &Path, staging: &Path) -> Result<Vec<PathBuf>, ExportError> {
+    let fmus = export_fmus(design, actuator, &staging.join("fmus"))?;
+    let mut staged = Vec::new();
+    for plant in [Plant::Linear, Plant::Nonlinear] {
+        let ssd = system_structure(design, actuator, plant);
+        let tmp = staging.join(plant.file_name());
+        write_archive(&tmp, &ssd, &fmus).map_err(|e| write_error(&out.join(plant.file_name()), e))?;
+        staged.push((tmp, out.join(plant.file_name())));
+    }
+    let mut written = Vec::new();
+    for (tmp, path) in staged {
+        std::fs::rename(&tmp, &path).map_err(|e| write_error(&path, e))?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// The zip: `SystemStructure.ssd` first, then `resources/<name>.fmu` for each FMU.
+fn write_archive(path: &Path, ssd: &str, fmus: &[PathBuf]) -> std::io::Result<()> {
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(path)?);
+    let deflated = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    zip.start_file("SystemStructure.ssd", deflated.unix_permissions(0o644))?;
+    zip.write_all(ssd.as_bytes())?;
+    // The FMUs are zips already: stored, not compressed again.
+    let stored = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for fmu in fmus {
+        let name = fmu.file_name().and_then(|n| n.to_str()).expect("FMU file names are ASCII");
+        zip.start_file(format!("resources/{name}"), stored.unix_permissions(0o644))?;
+        zip.write_all(&std::fs::read(fmu)?)?;
+    }
+    zip.finish()?;
+    Ok(())
+}
+
+/// Shortest text that reads back as the same f64.
+fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+type W = Writer<Vec<u8>>;
+
+fn start<'a>(name: &'a str, attrs: &[(&str, &str)]) -> BytesStart<'a> {
+    let mut e = BytesStart::new(name);
+    for &(k, v) in attrs {
+        e.push_attribute((k, v));
+    }
+    e
+}
+
+fn empty(w: &mut W, name: &str, attrs: &[(&str, &str)]) {
+    w.write_event(Event::Empty(start(name, attrs))).expect("writing to memory");
+}
+
+fn open(w: &mut W, name: &str, attrs: &[(&str, &str)]) {
+    w.write_event(Event::Start(start(name, attrs))).expect("writing to memory");
+}
+
+fn close(w: &mut W, name: &str) {
+    w.write_event(Event::End(BytesEnd::new(name))).expect("writing to memory");
+}
+
+/// One component of the system: its name in the SSD and the FMU it runs.
+struct Component {
+    name: &'static str,
+    info: ModelInfo,
+}
+
+/// `<ssc:Units>` or `<ssv:Units>` (`element`) with every unit in `used`, in [`UNITS`] order.
+fn units(w: &mut W, element: &str, used: &[&str]) {
+    let list: Vec<&Unit> = UNITS.iter().filter(|u| used.contains(&u.name)).collect();
+    if list.is_empty() {
+        return;
+    }
+    open(w, element, &[]);
+    for u in list {
+        open(w, "ssc:Unit", &[("name", u.name)]);
+        let exps = [("kg", u.kg), ("m", u.m), ("s", u.s), ("A", u.a)].map(|(k, e)| (k, e.to_string()));
+        let attrs: Vec<(&str, &str)> = exps.iter().filter(|(_, e)| e != "0").map(|(k, e)| (*k, e.as_str())).collect();
+        empty(w, "ssc:BaseUnit", &attrs);
+        close(w, "ssc:Unit");
+    }
+    close(w, element);
+}
+
+/// The component element: connectors for every input and output, and one inline parameter set
+/// binding every parameter to its value in the export.
+fn component(w: &mut W, c: &Component) {
+    let source = format!("resources/{}.fmu", c.info.model_identifier);
+    open(
+        w,
+        "ssd:Component",
+        &[
+            ("name", c.name),
+            ("type", "application/x-fmu-sharedlibrary"),
+            ("source", &source),
+            ("implementation", "CoSimulation"),
+            ("description", &c.info.description),
+        ],
+    );
+    open(w, "ssd:Connectors", &[]);
+    for v in c.info.variables.iter().filter(|v| matches!(v.causality, Causality::Input | Causality::Output)) {
+        open(w, "ssd:Connector", &[("name", &v.name), ("kind", v.causality.as_str()), ("description", &v.description)]);
+        match v.unit {
+            Some(unit) => empty(w, "ssc:Real", &[("unit", unit)]),
+            None => empty(w, "ssc:Real", &[]),
+        }
+        close(w, "ssd:Connector");
+    }
+    close(w, "ssd:Connectors");
+    let parameters: Vec<_> = c.info.variables.iter().filter(|v| v.causality == Causality::Parameter).collect();
+    if !parameters.is_empty() {
+        open(w, "ssd:ParameterBindings", &[]);
+        open(w, "ssd:ParameterBinding", &[("type", "application/x-ssp-parameter-set")]);
+        open(w, "ssd:ParameterValues", &[]);
+        let set_name = format!("{}-parameters", c.name);
+        open(w, "ssv:ParameterSet", &[("version", "1.0"), ("name", &set_name)]);
+        open(w, "ssv:Parameters", &[]);
+        for v in &parameters {
+            open(w, "ssv:Parameter", &[("name", &v.name), ("description", &v.description)]);
+            let value = num(v.start.expect("parameters have start values"));
+            match v.unit {
+                Some(unit) => empty(w, "ssv:Real", &[("value", &value), ("unit", unit)]),
+                None => empty(w, "ssv:Real", &[("value", &value)]),
+            }
+            close(w, "ssv:Parameter");
+        }
+        close(w, "ssv:Parameters");
+        let used: Vec<&str> = parameters.iter().filter_map(|v| v.unit).collect();
+        units(w, "ssv:Units", &used);
+        close(w, "ssv:ParameterSet");
+        close(w, "ssd:ParameterValues");
+        close(w, "ssd:ParameterBinding");
+        close(w, "ssd:ParameterBindings");
+    }
+    close(w, "ssd:Component");
+}
+
+/// `SystemStructure.ssd` of the closed loop with `plant`.
+pub fn system_structure(design: &Design, actuator: &Actuator, plant: Plant) -> String {
+    let components = [
+        Component { name: "reference", info: models::fmu::force_reference::info() },
+        Component { name: "controller", info: models::fmu::qft_controller::info(design) },
+        Component { name: "plant", info: plant.info(actuator) },
+    ];
+    let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None))).expect("writing to memory");
+    let generator = format!("hydraulic-qft {}", env!("CARGO_PKG_VERSION"));
+    let description = match plant {
+        Plant::Linear => {
+            "QFT force control loop: reference step -> prefilter and controller -> linearised actuator G(s)"
+        }
+        Plant::Nonlinear => "QFT force control loop: reference step -> prefilter and controller -> nonlinear actuator",
+    };
+    open(
+        &mut w,
+        "ssd:SystemStructureDescription",
+        &[
+            ("xmlns:ssd", SSD_NS),
+            ("xmlns:ssc", SSC_NS),
+            ("xmlns:ssv", SSV_NS),
+            ("version", "1.0"),
+            ("name", plant.system_name()),
+            ("description", description),
+            ("generationTool", &generator),
+        ],
+    );
+    open(&mut w, "ssd:System", &[("name", plant.system_name()), ("description", description)]);
+    open(&mut w, "ssd:Elements", &[]);
+    for c in &components {
+        component(&mut w, c);
+    }
+    close(&mut w, "ssd:Elements");
+    open(&mut w, "ssd:Connections", &[]);
+    for (from, out, to, input) in
+        [("reference", "r", "controller", "r"), ("controller", "u", "plant", "V"), ("plant", "F", "controller", "y")]
+    {
+        empty(
+            &mut w,
+            "ssd:Connection",
+            &[("startElement", from), ("startConnector", out), ("endElement", to), ("endConnector", input)],
+        );
+    }
+    close(&mut w, "ssd:Connections");
+    close(&mut w, "ssd:System");
+    let used: Vec<&str> = components.iter().flat_map(|c| c.info.variables.iter().filter_map(|v| v.unit)).collect();
+    units(&mut w, "ssd:Units", &used);
+    empty(&mut w, "ssd:DefaultExperiment", &[("startTime", "0.0"), ("stopTime", &num(STOP_TIME))]);
+    close(&mut w, "ssd:SystemStructureDescription");
+    String::from_utf8(w.into_inner()).expect("quick-xml writes UTF-8")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ssd_wires_the_loop_and_binds_the_design() {
+        let d = Design::paper();
+        let ssd = system_structure(&d, &Actuator::paper(), Plant::Linear);
+        for c in [
+            r#"startElement="reference" startConnector="r" endElement="controller" endConnector="r""#,
+            r#"startElement="controller" startConnector="u" endElement="plant" endConnector="V""#,
+            r#"startElement="plant" startConnector="F" endElement="controller" endConnector="y""#,
+            r#"source="resources/ActuatorLinear.fmu""#,
+            r#"<ssv:Parameter name="step_height" description="height of the step">"#,
+            r#"<ssv:Real value="1000.0" unit="N"/>"#,
+            r#"<ssd:DefaultExperiment startTime="0.0" stopTime="3.0"/>"#,
+        ] {
+            assert!(ssd.contains(c), "{c} missing from\n{ssd}");
+        }
+        let k1 = num(d.controller.num.coeffs()[0]);
+        assert!(ssd.contains(&format!(r#"<ssv:Parameter name="K_num[1]""#)) && ssd.contains(&k1));
+        let nonlinear = system_structure(&d, &Actuator::paper(), Plant::Nonlinear);
+        assert!(nonlinear.contains(r#"source="resources/ActuatorNonlinear.fmu""#));
+        assert!(nonlinear.contains(r#"<ssv:Parameter name="beta""#));
+    }
+
+    #[test]
+    fn elements_come_in_schema_order() {
+        let ssd = system_structure(&Design::paper(), &Actuator::paper(), Plant::Linear);
+        let order = [
+            "<ssd:System ",
+            "<ssd:Elements>",
+            "<ssd:Connections>",
+            "</ssd:System>",
+            "<ssd:Units>",
+            "<ssd:DefaultExperiment",
+        ];
+        let at: Vec<usize> = order.iter().map(|e| ssd.find(e).unwrap_or_else(|| panic!("{e} missing"))).collect();
+        assert!(at.windows(2).all(|p| p[0] < p[1]), "{at:?}");
+    }
+}

@@ -1,0 +1,239 @@
+//! Line and marker plots as inline SVG, for the HTML report: axes with ticks and units, a grid,
+//! a legend, linear or logarithmic x. Small on purpose: the report needs a handful of plots.
+
+use std::fmt::Write as _;
+
+use crate::fmudoc::escape;
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Style {
+    Line { width: f64, dashed: bool },
+    Markers { radius: f64 },
+    /// A closed outline.
+    Polygon,
+}
+
+/// One named set of points.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend text; series with an empty name stay out of the legend.
+    pub name: String,
+    pub color: &'static str,
+    pub style: Style,
+    /// Several polylines drawn alike (one legend entry), each a list of (x, y).
+    pub parts: Vec<Vec<(f64, f64)>>,
+    /// Opacity, for drawing many curves over each other.
+    pub opacity: f64,
+}
+
+impl Series {
+    pub fn line(name: &str, color: &'static str, points: Vec<(f64, f64)>) -> Series {
+        Series::many(name, color, Style::Line { width: 1.6, dashed: false }, vec![points])
+    }
+
+    pub fn many(name: &str, color: &'static str, style: Style, parts: Vec<Vec<(f64, f64)>>) -> Series {
+        Series { name: name.to_string(), color, style, parts, opacity: 1.0 }
+    }
+
+    pub fn with_opacity(mut self, opacity: f64) -> Series {
+        self.opacity = opacity;
+        self
+    }
+}
+
+/// A text label at a data point.
+#[derive(Debug, Clone)]
+pub struct Label {
+    pub at: (f64, f64),
+    pub text: String,
+}
+
+/// A plot: title, axis labels with units, ranges, series.
+#[derive(Debug, Clone)]
+pub struct Plot {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub x_log: bool,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    pub series: Vec<Series>,
+    pub labels: Vec<Label>,
+}
+
+const W: f64 = 820.0;
+const H: f64 = 500.0;
+const LEFT: f64 = 70.0;
+const RIGHT: f64 = 200.0;
+const TOP: f64 = 36.0;
+const BOTTOM: f64 = 56.0;
+
+/// Round tick positions covering `[lo, hi]`, about `n` of them.
+fn linear_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let raw = (hi - lo) / n as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * magnitude).find(|s| *s >= raw).unwrap_or(10.0 * magnitude);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    // Rounded to the step's decimals, so 3 * 0.2 prints as 0.6, not 0.6000000000000001.
+    let decimals = (-step.log10().floor()).max(0.0) as i32;
+    let scale = 10f64.powi(decimals);
+    (first..=last).map(|k| (k as f64 * step * scale).round() / scale).collect()
+}
+
+impl Plot {
+    fn x_to_px(&self, x: f64) -> f64 {
+        let (a, b) = if self.x_log { (self.x_range.0.log10(), self.x_range.1.log10()) } else { self.x_range };
+        let v = if self.x_log { x.log10() } else { x };
+        LEFT + (v - a) / (b - a) * (W - LEFT - RIGHT)
+    }
+
+    fn y_to_px(&self, y: f64) -> f64 {
+        let (a, b) = self.y_range;
+        TOP + (b - y) / (b - a) * (H - TOP - BOTTOM)
+    }
+
+    fn inside(&self, (x, y): (f64, f64)) -> bool {
+        x.is_finite() && y.is_finite() && (!self.x_log || x > 0.0)
+    }
+
+    /// The SVG element.
+    pub fn to_svg(&self) -> String {
+        let mut s = format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {W} {H}\" width=\"{W}\" height=\"{H}\" \
+             font-family=\"sans-serif\" font-size=\"12\" role=\"img\" aria-label=\"{}\">\n",
+            escape(&self.title)
+        );
+        let (x0, x1, y0, y1) = (LEFT, W - RIGHT, TOP, H - BOTTOM);
+        let _ = writeln!(s, "<rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\" fill=\"white\" stroke=\"#444\"/>", x1 - x0, y1 - y0);
+        let _ = writeln!(s, "<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\" font-weight=\"bold\">{}</text>", (x0 + x1) / 2.0, escape(&self.title));
+        self.ticks(&mut s);
+        // Ids are global to the page: one per plot, from its title.
+        let clip = format!("clip-{:x}", models::fmi2::info::fnv1a_128(self.title.as_bytes()) as u64);
+        let _ = writeln!(s, "<defs><clipPath id=\"{clip}\"><rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\"/></clipPath></defs>", x1 - x0, y1 - y0);
+        let _ = writeln!(s, "<g clip-path=\"url(#{clip})\">");
+        for series in &self.series {
+            self.draw(&mut s, series);
+        }
+        for l in &self.labels {
+            if self.inside(l.at) {
+                let _ = writeln!(s, "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\">{}</text>", self.x_to_px(l.at.0) + 5.0, self.y_to_px(l.at.1) - 5.0, escape(&l.text));
+            }
+        }
+        s += "</g>\n";
+        self.legend(&mut s);
+        s += "</svg>\n";
+        s
+    }
+
+    fn ticks(&self, s: &mut String) {
+        let (x0, x1, y0, y1) = (LEFT, W - RIGHT, TOP, H - BOTTOM);
+        let xs: Vec<f64> = if self.x_log {
+            let (a, b) = (self.x_range.0.log10().ceil() as i32, self.x_range.1.log10().floor() as i32);
+            (a..=b).map(|k| 10f64.powi(k)).collect()
+        } else {
+            linear_ticks(self.x_range.0, self.x_range.1, 8)
+        };
+        for x in xs {
+            let px = self.x_to_px(x);
+            let text = if self.x_log { format!("{x}") } else { format!("{x:.0}") };
+            let _ = writeln!(s, "<line x1=\"{px:.1}\" y1=\"{y0}\" x2=\"{px:.1}\" y2=\"{y1}\" stroke=\"#ddd\"/>");
+            let _ = writeln!(s, "<text x=\"{px:.1}\" y=\"{}\" text-anchor=\"middle\">{text}</text>", y1 + 16.0);
+        }
+        for y in linear_ticks(self.y_range.0, self.y_range.1, 8) {
+            let py = self.y_to_px(y);
+            let _ = writeln!(s, "<line x1=\"{x0}\" y1=\"{py:.1}\" x2=\"{x1}\" y2=\"{py:.1}\" stroke=\"#ddd\"/>");
+            let _ = writeln!(s, "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{y}</text>", x0 - 6.0, py + 4.0);
+        }
+        let _ = writeln!(s, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>", (x0 + x1) / 2.0, H - 14.0, escape(&self.x_label));
+        let _ = writeln!(
+            s,
+            "<text x=\"18\" y=\"{}\" text-anchor=\"middle\" transform=\"rotate(-90 18 {})\">{}</text>",
+            (y0 + y1) / 2.0,
+            (y0 + y1) / 2.0,
+            escape(&self.y_label)
+        );
+    }
+
+    fn draw(&self, s: &mut String, series: &Series) {
+        for part in &series.parts {
+            let pts: Vec<(f64, f64)> =
+                part.iter().filter(|p| self.inside(**p)).map(|&(x, y)| (self.x_to_px(x), self.y_to_px(y))).collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let path = pts.iter().map(|(x, y)| format!("{x:.1},{y:.1}")).collect::<Vec<_>>().join(" ");
+            match series.style {
+                Style::Line { width, dashed } => {
+                    let dash = if dashed { " stroke-dasharray=\"6 4\"" } else { "" };
+                    let _ = writeln!(
+                        s,
+                        "<polyline points=\"{path}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{width}\" stroke-opacity=\"{}\"{dash}/>",
+                        series.color, series.opacity
+                    );
+                }
+                Style::Polygon => {
+                    let _ = writeln!(
+                        s,
+                        "<polygon points=\"{path}\" fill=\"{}\" fill-opacity=\"0.15\" stroke=\"{}\" stroke-width=\"1\"/>",
+                        series.color, series.color
+                    );
+                }
+                Style::Markers { radius } => {
+                    for (x, y) in pts {
+                        let _ = writeln!(s, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{radius}\" fill=\"{}\" fill-opacity=\"{}\"/>", series.color, series.opacity);
+                    }
+                }
+            }
+        }
+    }
+
+    fn legend(&self, s: &mut String) {
+        let x = W - RIGHT + 12.0;
+        for (i, series) in self.series.iter().filter(|s| !s.name.is_empty()).enumerate() {
+            let y = TOP + 14.0 + 20.0 * i as f64;
+            let swatch = match series.style {
+                Style::Markers { .. } => format!("<circle cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{}\"/>", x + 10.0, y - 4.0, series.color),
+                Style::Line { dashed, .. } => format!(
+                    "<line x1=\"{x}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" stroke-width=\"2\"{}/>",
+                    y - 4.0,
+                    x + 20.0,
+                    y - 4.0,
+                    series.color,
+                    if dashed { " stroke-dasharray=\"6 4\"" } else { "" }
+                ),
+                Style::Polygon => format!("<rect x=\"{x}\" y=\"{}\" width=\"20\" height=\"10\" fill=\"{}\" fill-opacity=\"0.3\" stroke=\"{}\"/>", y - 9.0, series.color, series.color),
+            };
+            let _ = writeln!(s, "{swatch}<text x=\"{}\" y=\"{y}\">{}</text>", x + 26.0, escape(&series.name));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_cover_the_range() {
+        assert_eq!(linear_ticks(-360.0, 0.0, 8), vec![-350.0, -300.0, -250.0, -200.0, -150.0, -100.0, -50.0, 0.0]);
+        assert_eq!(linear_ticks(0.0, 1.0, 5), vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0]);
+    }
+
+    #[test]
+    fn a_plot_has_its_title_axes_series_and_legend() {
+        let p = Plot {
+            title: "T".into(),
+            x_label: "frequency (rad/s)".into(),
+            y_label: "gain (dB)".into(),
+            x_log: true,
+            x_range: (0.01, 1000.0),
+            y_range: (-40.0, 10.0),
+            series: vec![Series::line("Bu", "red", vec![(0.01, 0.0), (100.0, -30.0)])],
+            labels: vec![],
+        };
+        let svg = p.to_svg();
+        assert!(svg.contains("<polyline") && svg.contains(">Bu</text>") && svg.contains("frequency (rad/s)"));
+        assert!(svg.contains(">0.01</text>") && svg.contains(">1000</text>"));
+    }
+}

@@ -1,0 +1,76 @@
+"""Runs an SSP file's closed loop in libcosim (libcosimpy's `CosimExecution.from_ssp_file`), as a
+subprocess of the SSP tests because libcosim ends the process on an FMU it cannot load.
+
+    python ssp_libcosim.py ClosedLoop.ssp [--t-end 3] [--dt 1e-3]
+
+libcosim reads the SSD, loads the FMUs from resources/, applies the ParameterBindings, makes the
+connections and runs its fixed-step (Jacobi) algorithm at dt. The script steps to t-end one step
+at a time and prints, on the line that starts with "LIBCOSIM_RESULT " (libcosim writes its own log
+lines on stdout too), one JSON object
+    {"t": [...], "F": [...], "u": [...], "r": [...], "wall_s": ...}
+with the plant's F, the controller's u and the reference's r after each step (t = dt, 2 dt, ...).
+Any failure is a message on stderr and exit status 1.
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
+
+NS = 1_000_000_000  # libcosim's time unit is the nanosecond
+MARKER = "LIBCOSIM_RESULT "
+
+
+def fail(message):
+    print(f"ssp_libcosim: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("ssp")
+    ap.add_argument("--t-end", type=float, default=3.0)
+    ap.add_argument("--dt", type=float, default=1e-3)
+    a = ap.parse_args(argv)
+
+    log_output_level(CosimLogLevel.WARNING)
+    try:
+        execution = CosimExecution.from_ssp_file(a.ssp, step_size=round(a.dt * NS))
+    except AssertionError as e:
+        fail(f"cannot load {a.ssp}: {e}")
+    index = {name: execution.slave_index_from_instance_name(name) for name in ("reference", "controller", "plant")}
+    if min(index.values()) < 0:
+        fail(f"components missing from the system: {index}")
+    refs = {}
+    for name, i in index.items():
+        refs[name] = {v.name.decode(): v.reference for v in execution.slave_variables(i)}
+    for name, var in (("reference", "r"), ("controller", "u"), ("plant", "F")):
+        if var not in refs[name]:
+            fail(f"{name} has no variable {var}; it has {sorted(refs[name])}")
+
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    out = {"t": [], "F": [], "u": [], "r": []}
+    start = time.perf_counter()
+    for k in range(1, round(a.t_end / a.dt) + 1):
+        if not execution.step():
+            fail(f"step {k} (to t = {k * a.dt} s) failed: {execution.status()}")
+        out["t"].append(execution.status().current_time / NS)
+        for key, name in (("F", "plant"), ("u", "controller"), ("r", "reference")):
+            (value,) = observer.last_real_values(index[name], [refs[name][key]])
+            out[key].append(value)
+    out["wall_s"] = time.perf_counter() - start
+    bad = [key for key in ("F", "u", "r") if not all(math.isfinite(x) for x in out[key])]
+    if bad:
+        fail(f"non-finite values in {bad}")
+    print(MARKER + json.dumps(out), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,171 @@
+"""`qft export modelica`: the self-contained package HydraulicQft, loaded, checked and simulated
+with rumoca (the Rust Modelica compiler's Python package), against the Rust closed loops:
+Examples.ClosedLoop vs `qft step --json` (the exact continuous loop) within 0.5% of the step,
+Examples.ClosedLoopNonlinear vs `qft step --nonlinear --json` (the compensator and the nonlinear
+actuator advanced together at 1 ms, u held over each step) within 1%.
+"""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+import fmu_support as fs
+
+PACKAGE = "HydraulicQft"
+STEP = 1000.0
+T_END = 3.0
+DT = 1e-3
+
+_cache = {}
+
+
+@pytest.fixture(scope="session")
+def package(tmp_path_factory):
+    """`qft export modelica --out DIR` once: DIR/HydraulicQft/package.mo."""
+    if "package" not in _cache:
+        out = tmp_path_factory.mktemp("modelica")
+        p = fs.run_qft("export", "modelica", "--out", out)
+        assert p.returncode == 0, f"qft export modelica exited {p.returncode}:\n{p.stderr}{p.stdout}"
+        _cache["out"] = out
+        _cache["package"] = out / PACKAGE / "package.mo"
+    return _cache["package"]
+
+
+def load(package, model):
+    rm = fs.require("rumoca")
+    session = rm.Session(roots=[str(package.parent.parent)])
+    try:
+        return session.load(str(package), model=f"{PACKAGE}.{model}")
+    except rm.RumocaError as e:
+        pytest.fail(f"rumoca cannot compile {model}: {e}\n" + "\n".join(f"{d.line}: {d.message}" for d in e.diagnostics))
+
+
+def simulate(package, model, **kwargs):
+    """Simulates a model over 0..3 s with tight tolerances; returns (t, result)."""
+    rm = fs.require("rumoca")
+    m = load(package, model)
+    config = rm.SimConfig(solver="rk-like", rtol=1e-8, atol=1e-10)
+    r = m.simulate(t=(0.0, T_END), dt=DT, config=config, **kwargs)
+    return np.array(r.time), r
+
+
+def rust(nonlinear=False):
+    key = ("rust", nonlinear)
+    if key not in _cache:
+        args = ["step", "--json", "--amplitude", STEP, "--t-end", T_END, "--dt", DT] + (["--nonlinear"] if nonlinear else [])
+        p = fs.run_qft(*args)
+        assert p.returncode == 0, f"qft {' '.join(map(str, args))} exited {p.returncode}:\n{p.stderr}"
+        out = json.loads(p.stdout)
+        _cache[key] = (np.array(out["t"]), np.array(out["F"]))
+    return _cache[key]
+
+
+def on_grid(t, values, grid):
+    """The result on the Rust time grid (rumoca's output adds points at events and t = 0+)."""
+    t, keep = np.unique(t, return_index=True)
+    return np.interp(grid, t, np.asarray(values)[keep])
+
+
+def test_the_package_is_one_self_contained_tree(package):
+    out = _cache["out"]
+    assert sorted(p.name for p in out.iterdir()) == [PACKAGE], sorted(out.iterdir())
+    assert sorted(p.name for p in package.parent.iterdir()) == ["package.mo", "package.order"]
+    text = package.read_text()
+    code = re.sub(r'"(\\.|[^"\\])*"', '""', text)  # strings and documentation removed
+    assert "Modelica." not in code and not re.search(r"^\s*import\b", code, re.M), "refers to another library"
+    assert re.search(r"^\s*connector RealInput = input Real\b", code, re.M)
+    assert re.search(r"^\s*connector RealOutput = output Real\b", code, re.M)
+    for cls in ("ActuatorLinear", "ActuatorNonlinear", "QftController", "ForceStep", "TransferFunction"):
+        assert re.search(rf"^\s*(model|block) {cls}\b", code, re.M), f"{cls} missing"
+    for example in ("ClosedLoop", "ClosedLoopNonlinear"):
+        body = re.search(rf"model {example}\b.*?end {example};", text, re.S).group(0)
+        assert "experiment(StartTime = 0, StopTime = 3, Interval = 0.001" in body, example
+        assert "Documentation(info" in body, example
+    rm = fs.require("rumoca")
+    diagnostics = [d for d in rm.validate(str(package)) if d.level == "error"]
+    assert diagnostics == [], [f"{d.line}: {d.message}" for d in diagnostics]
+
+
+def test_each_class_compiles_balanced_with_si_units(package):
+    expect = {
+        "ActuatorLinear": (["V"], ["F"]),
+        "ActuatorNonlinear": (["V"], ["F"]),
+        "QftController": (["r", "y"], ["u"]),
+        "ForceStep": ([], ["r"]),
+    }
+    for model, (inputs, outputs) in expect.items():
+        m = load(package, model)
+        assert m.structure().is_balanced, f"{model} is not balanced"
+        assert (m.inputs.names, m.outputs.names) == (inputs, outputs), (m.inputs.names, m.outputs.names)
+    plant = load(package, "ActuatorLinear")
+    units = {"ke": "N/m", "Ks": "m2/s", "Kp": "m3/(Pa.s)", "C": "m3/Pa", "d": "N.s/m", "ma": "kg", "Ai": "m2",
+             "Ao": "m2", "ksp": "m/V", "tau": "s"}
+    for name, (value, _) in fs.TABLE1.items():
+        p = plant.parameters[name]
+        assert (p.value, p.unit) == (value, units[name]), f"{name}: {p.value} {p.unit}"
+    nonlinear = load(package, "ActuatorNonlinear")
+    assert nonlinear.parameters["beta"].value == 2e8 and nonlinear.parameters["Ps"].unit == "Pa"
+
+
+def test_linear_closed_loop_matches_rust(package):
+    t, r = simulate(package, "Examples.ClosedLoop")
+    grid, f_rust = rust()
+    f = on_grid(t, r["plant.F"], grid)
+    diff = np.abs(f - f_rust)
+    k = int(np.argmax(diff))
+    fs.report("rumoca ClosedLoop vs qft step: max |dF| N", f"{diff[k]:.3e} ({100 * diff[k] / STEP:.2e}%) at t = {grid[k]:.3f} s")
+    fs.report("rumoca ClosedLoop simulate s", f"{r.metrics.get('simulate_seconds')}")
+    assert diff[k] <= 0.005 * STEP, f"rumoca's ClosedLoop differs from qft step by {diff[k]:.4f} N at t = {grid[k]} s"
+    u = np.asarray(r["controller.u"])
+    assert not np.any(np.asarray(r["controller.hold"])) and np.max(np.abs(u)) < 10.0
+
+
+def test_nonlinear_closed_loop_matches_rust(package):
+    t, r = simulate(package, "Examples.ClosedLoopNonlinear")
+    grid, f_rust = rust(nonlinear=True)
+    f = on_grid(t, r["plant.F"], grid)
+    diff = np.abs(f - f_rust)
+    k = int(np.argmax(diff))
+    fs.report(
+        "rumoca ClosedLoopNonlinear vs qft step --nonlinear: max |dF| N",
+        f"{diff[k]:.4f} ({100 * diff[k] / STEP:.3f}%) at t = {grid[k]:.3f} s; F(3 s) = {f[-1]:.3f} N",
+    )
+    assert diff[k] <= 0.01 * STEP, f"rumoca's nonlinear loop differs from Rust by {diff[k]:.3f} N at t = {grid[k]} s"
+    assert abs(f[-1] - STEP) <= 0.01 * STEP
+    # Started at the operating point: pressures at Pm, force deviation 0.
+    pm = (21e6 + 1e5) / 2
+    assert abs(np.asarray(r["plant.Pi"])[0] - pm) < 1e-6 * pm and abs(np.asarray(r["plant.F"])[0]) < 1e-9
+
+
+def test_saturation_and_anti_windup(package):
+    """A 100 kN reference drives u into its 10 V limit: u stays within it and K's states are held
+    (hold is active) instead of winding up."""
+    t, r = simulate(package, "Examples.ClosedLoop", params={"reference.height": 1e5})
+    u, hold = np.asarray(r["controller.u"]), np.asarray(r["controller.hold"])
+    v = np.asarray(r["controller.v"])
+    fs.report("rumoca 100 kN step: max u V, max v V, time held s", f"{u.max():.4f}, {v.max():.3f}, {DT * np.count_nonzero(hold):.3f}")
+    assert u.max() == pytest.approx(10.0) and u.min() >= -10.0 - 1e-9
+    assert np.any(hold), "u saturated but K's states were never held"
+    assert v.max() < 20.0, f"the controller wound up to v = {v.max()} V"
+
+
+def test_export_into_an_unwritable_folder_fails_naming_it(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    for out in (blocker, blocker / "sub"):
+        p = fs.run_qft("export", "modelica", "--out", out)
+        assert p.returncode == 2, f"--out {out}: exit {p.returncode}\n{p.stderr}"
+        assert str(out) in p.stderr and "error" in p.stderr, p.stderr
+    assert blocker.read_text() == "not a folder"
+
+
+def test_a_second_export_replaces_the_package_whole(tmp_path):
+    out = tmp_path / "out"
+    (out / PACKAGE).mkdir(parents=True)
+    (out / PACKAGE / "Stale.mo").write_text("model Stale end Stale;")
+    p = fs.run_qft("export", "modelica", "--out", out)
+    assert p.returncode == 0, p.stderr
+    assert sorted(x.name for x in out.iterdir()) == [PACKAGE]
+    assert sorted(x.name for x in (out / PACKAGE).iterdir()) == ["package.mo", "package.order"]

@@ -1,0 +1,292 @@
+"""`qft export ssp`: ClosedLoop.ssp and ClosedLoopNonlinear.ssp (SSP 1.0).
+
+The SSD is read and checked by pyssp-standard (connections, connectors, units, its SSP 1.0 XSD)
+and by fmpy's SSD schema; fmpy's `simulate_ssp` and libcosim's `from_ssp_file` (in a subprocess,
+ssp_libcosim.py) run the systems, and their force traces are compared with `qft step --json`.
+
+Both masters step Jacobi-style: every FMU steps, then outputs are copied to inputs, so the
+controller's feedthrough from y sees the force of the previous communication point (one step of
+delay; the FMU tests measured 0.438% of the step for libcosim at 1 ms). fmpy's `simulate_ssp` in
+addition starts every connector at 0 and reads no output before the first step, so the
+controller sees the reference step one step late, and it labels each row with the time the step
+started although the values are those at its end: row k is compared with the Rust sample k + 1.
+"""
+
+import json
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+import fmu_support as fs
+
+STEP = 1000.0
+DT = 1e-3
+T_END = 3.0
+BOUND = 0.005 * STEP  # 0.5% of the step, at every sample
+COMPONENTS = {
+    "reference": "resources/ForceReference.fmu",
+    "controller": "resources/QftController.fmu",
+    "plant": None,  # per system
+}
+PLANT_FMU = {"ClosedLoop": "resources/ActuatorLinear.fmu", "ClosedLoopNonlinear": "resources/ActuatorNonlinear.fmu"}
+CONNECTIONS = {("reference", "r", "controller", "r"), ("controller", "u", "plant", "V"), ("plant", "F", "controller", "y")}
+SSD = "SystemStructure.ssd"
+
+_cache = {}
+
+
+@pytest.fixture(scope="session")
+def ssps(tmp_path_factory):
+    """`qft export ssp --out DIR` once: {"ClosedLoop": path, "ClosedLoopNonlinear": path}."""
+    if "ssps" not in _cache:
+        out = tmp_path_factory.mktemp("ssp")
+        p = fs.run_qft("export", "ssp", "--out", out)
+        assert p.returncode == 0, f"qft export ssp exited {p.returncode}:\n{p.stderr}{p.stdout}"
+        _cache["ssps"] = {name: out / f"{name}.ssp" for name in PLANT_FMU}
+        _cache["out"] = out
+    return _cache["ssps"]
+
+
+def unpacked(ssp, tmp_path):
+    folder = tmp_path / ssp.stem
+    with zipfile.ZipFile(ssp) as z:
+        z.extractall(folder)
+    return folder
+
+
+def rust(nonlinear=False):
+    """`qft step --json` (or `--nonlinear`): samples at 0, dt, ..., 3 s."""
+    key = ("rust", nonlinear)
+    if key not in _cache:
+        args = ["step", "--json", "--amplitude", STEP, "--t-end", T_END, "--dt", DT] + (["--nonlinear"] if nonlinear else [])
+        p = fs.run_qft(*args)
+        assert p.returncode == 0, f"qft {' '.join(map(str, args))} exited {p.returncode}:\n{p.stderr}"
+        out = json.loads(p.stdout)
+        _cache[key] = (np.array(out["t"]), np.array(out["F"]))
+    return _cache[key]
+
+
+def fmpy_run(ssp, step_size=DT):
+    simulate_ssp = fs.require("fmpy.ssp.simulation").simulate_ssp
+    result = simulate_ssp(str(ssp), stop_time=T_END, step_size=step_size)
+    # Row k holds the values at the end of the step that starts at result["time"][k].
+    return result["time"] + step_size, result
+
+
+def libcosim_run(ssp, dt=DT):
+    fs.require("libcosimpy")
+    script = fs.HERE / "ssp_libcosim.py"
+    p = subprocess.run(
+        [sys.executable, str(script), str(ssp), "--t-end", str(T_END), "--dt", str(dt)],
+        capture_output=True, text=True, timeout=600,
+    )
+    log = p.stdout + p.stderr
+    assert p.returncode == 0, f"libcosim run of {ssp.name} exited {p.returncode}:\n{log[-4000:]}"
+    lines = [line for line in p.stdout.splitlines() if line.startswith("LIBCOSIM_RESULT ")]
+    assert lines, f"no result line from ssp_libcosim.py:\n{log[-4000:]}"
+    out = json.loads(lines[-1][len("LIBCOSIM_RESULT "):])
+    return {k: np.array(v) if isinstance(v, list) else v for k, v in out.items()}, log
+
+
+def worst(a, b):
+    diff = np.abs(np.asarray(a) - np.asarray(b))
+    k = int(np.argmax(diff))
+    return diff[k], k
+
+
+def test_archives_hold_the_ssd_and_the_four_fmus(ssps):
+    for name, ssp in ssps.items():
+        with zipfile.ZipFile(ssp) as z:
+            names = z.namelist()
+            assert names[0] == SSD, f"{ssp.name}: entries {names}"
+            assert sorted(names[1:]) == sorted(
+                f"resources/{m}.fmu" for m in ("ActuatorLinear", "ActuatorNonlinear", "QftController", "ForceReference")
+            ), names
+            assert not any(n.startswith("./") or n.startswith("/") for n in names)
+            assert z.testzip() is None, f"{ssp.name} has a corrupt entry"
+    leftovers = sorted(p.name for p in _cache["out"].iterdir() if p.suffix != ".ssp")
+    assert leftovers == [], f"the export left {leftovers} in the output folder"
+
+
+def test_pyssp_standard_reads_and_checks_the_ssd(ssps, tmp_path):
+    SSDFile = fs.require("pyssp_standard.ssd").SSD
+    for name, ssp in ssps.items():
+        folder = unpacked(ssp, tmp_path)
+        with SSDFile(folder / SSD) as ssd:
+            assert (ssd.name, ssd.version) == (name, "1.0")
+            assert (ssd.default_experiment.start_time, ssd.default_experiment.stop_time) == (0.0, 3.0)
+            sources = {e.name: e.source for e in ssd.system.elements}
+            assert sources == {**COMPONENTS, "plant": PLANT_FMU[name]}, sources
+            for source in sources.values():
+                assert (folder / source).is_file(), f"{name}: {source} is not in the archive"
+            got = {(c.start_element, c.start_connector, c.end_element, c.end_connector) for c in ssd.connections()}
+            assert got == CONNECTIONS, got
+            warnings = ssd.check_connections(unconnected_inputs=True, connector_not_in_system=True)
+            assert warnings == [], warnings
+            connectors = {(e.name, c.name): (c.kind, c.type_.unit) for e in ssd.system.elements for c in e.connectors}
+            for key, want in {
+                ("reference", "r"): ("output", "N"),
+                ("controller", "r"): ("input", "N"),
+                ("controller", "y"): ("input", "N"),
+                ("controller", "u"): ("output", "V"),
+                ("plant", "V"): ("input", "V"),
+                ("plant", "F"): ("output", "N"),
+            }.items():
+                assert connectors.get(key) == want, f"{name}: connector {key} is {connectors.get(key)}, want {want}"
+            # The SSP 1.0 schema that pyssp-standard ships (raises on any violation).
+            ssd.__check_compliance__()
+        units = {u.get("name") for u in _xml(folder / SSD).iterfind(".//ssd:Units/ssc:Unit", NS)}
+        assert {"N", "V", "s"} <= units, units
+    fs.report("pyssp-standard", "both SSDs read, connections checked, SSP 1.0 XSD valid")
+
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+
+
+def _xml(path):
+    etree = fs.require("lxml.etree")
+    return etree.parse(str(path)).getroot()
+
+
+def bindings(root, component):
+    """{parameter: (value, unit)} of a component's inline parameter set."""
+    out = {}
+    path = f".//ssd:Component[@name='{component}']/ssd:ParameterBindings//ssv:Parameter"
+    for p in root.iterfind(path, NS):
+        real = p.find("ssv:Real", NS)
+        out[p.get("name")] = (float(real.get("value")), real.get("unit"))
+    return out
+
+
+def test_parameter_bindings_carry_the_design(ssps, tmp_path):
+    """The bindings equal the design in the controller FMU's design.json and the FMUs' start values."""
+    fmpy = fs.require("fmpy")
+    folder = unpacked(ssps["ClosedLoop"], tmp_path)
+    root = _xml(folder / SSD)
+    with zipfile.ZipFile(folder / "resources/QftController.fmu") as z:
+        design = json.loads(z.read("resources/design.json"))
+    controller = bindings(root, "controller")
+    for array, coeffs in (
+        ("K_num", design["controller"]["num"]),
+        ("K_den", design["controller"]["den"]),
+        ("F_num", design["prefilter"]["num"]),
+        ("F_den", design["prefilter"]["den"]),
+    ):
+        for i, c in enumerate(coeffs, start=1):
+            assert controller[f"{array}[{i}]"][0] == c, f"{array}[{i}] = {controller[f'{array}[{i}]']} vs {c}"
+    assert controller["u_min"] == (-10.0, "V") and controller["u_max"] == (10.0, "V")
+    reference = bindings(root, "reference")
+    assert reference["step_height"] == (STEP, "N") and reference["step_time"] == (0.0, "s")
+    plant = bindings(root, "plant")
+    for name, (value, unit) in fs.TABLE1.items():
+        assert plant[name] == (value, unit), f"plant.{name} = {plant[name]}"
+    for component, source in (("controller", "QftController"), ("plant", "ActuatorLinear"), ("reference", "ForceReference")):
+        md = fmpy.read_model_description(str(folder / f"resources/{source}.fmu"))
+        starts = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
+        bound = {k: v for k, (v, _) in bindings(root, component).items()}
+        assert bound == starts, f"{component}: bindings differ from the FMU start values"
+
+
+def test_fmpy_validates_and_runs_closed_loop(ssps):
+    read_ssd = fs.require("fmpy.ssp.ssd").read_ssd
+    for ssp in ssps.values():
+        read_ssd(str(ssp), validate=True)  # fmpy's copy of the SSP 1.0 schema
+    t, result = fmpy_run(ssps["ClosedLoop"])
+    t_rust, f_rust = rust()
+    n = len(f_rust) - 1
+    assert np.allclose(t[:n], t_rust[1:], atol=1e-9), "fmpy's time grid is not the 1 ms grid"
+    assert np.all(result["reference.r"][:n] == STEP)
+    dev, k = worst(result["plant.F"][:n], f_rust[1:])
+    fs.report("fmpy simulate_ssp ClosedLoop vs qft step (1 ms): max |dF| N", f"{dev:.4f} ({100 * dev / STEP:.3f}%) at t = {t[k]:.3f} s")
+    assert dev <= BOUND, f"fmpy's ClosedLoop.ssp differs from qft step by {dev:.3f} N at t = {t[k]:.3f} s (bound {BOUND} N)"
+
+
+def test_libcosim_runs_closed_loop(ssps):
+    out, log = libcosim_run(ssps["ClosedLoop"])
+    t_rust, f_rust = rust()
+    assert len(out["F"]) == len(f_rust) - 1 and np.allclose(out["t"], t_rust[1:], atol=1e-9)
+    assert np.all(out["r"] == STEP)
+    dev, k = worst(out["F"], f_rust[1:])
+    fs.report("libcosim from_ssp_file ClosedLoop vs qft step (1 ms): max |dF| N", f"{dev:.4f} ({100 * dev / STEP:.3f}%) at t = {out['t'][k]:.3f} s")
+    fs.report("libcosim ClosedLoop.ssp 3 s wall time s", f"{out['wall_s']:.3f}")
+    assert dev <= BOUND, f"libcosim's ClosedLoop.ssp differs from qft step by {dev:.3f} N (bound {BOUND} N)"
+    assert "error" not in log.lower(), log[-4000:]
+
+
+def with_binding(ssp, target, component, parameter, value):
+    """A copy of `ssp` whose SSD binds component.parameter to value."""
+    etree = fs.require("lxml.etree")
+    with zipfile.ZipFile(ssp) as z:
+        root = etree.fromstring(z.read(SSD))
+        path = f".//ssd:Component[@name='{component}']/ssd:ParameterBindings//ssv:Parameter[@name='{parameter}']/ssv:Real"
+        (real,) = root.findall(path, NS)
+        real.set("value", repr(float(value)))
+        with zipfile.ZipFile(target, "w") as out:
+            for info in z.infolist():
+                data = etree.tostring(root, xml_declaration=True, encoding="UTF-8") if info.filename == SSD else z.read(info)
+                out.writestr(info, data)
+    return target
+
+
+def test_libcosim_applies_the_parameter_bindings(ssps, tmp_path):
+    """Halving the reference step in the SSD alone halves libcosim's whole force trace (the loop
+    is linear and the FMU start values still say 1000 N)."""
+    half = with_binding(ssps["ClosedLoop"], tmp_path / "Half.ssp", "reference", "step_height", STEP / 2)
+    out, _ = libcosim_run(half)
+    _, f_rust = rust()
+    assert np.all(out["r"] == STEP / 2), f"libcosim did not apply step_height: r = {out['r'][:3]}"
+    dev, k = worst(out["F"], 0.5 * f_rust[1:])
+    fs.report("libcosim, step_height bound to 500 N: F(3 s) N, max |dF| vs 0.5 qft step", f"{out['F'][-1]:.3f}, {dev:.4f}")
+    assert dev <= 0.005 * STEP / 2, f"with a 500 N step libcosim differs from half the Rust trace by {dev:.3f} N"
+    # A controller binding too: u_max = 0.05 V caps the voltage (the loop runs up to 0.18 V).
+    capped = with_binding(ssps["ClosedLoop"], tmp_path / "Capped.ssp", "controller", "u_max", 0.05)
+    out, _ = libcosim_run(capped)
+    assert np.max(out["u"]) <= 0.05 + 1e-12, f"u_max binding ignored: max u = {np.max(out['u'])}"
+    assert np.max(np.abs(out["F"] - f_rust[1:])) > 10.0, "capping u changed nothing"
+
+
+def test_nonlinear_ssp_runs_and_settles(ssps):
+    t_rust, f_rust = rust(nonlinear=True)
+    t, result = fmpy_run(ssps["ClosedLoopNonlinear"])
+    n = len(f_rust) - 1
+    f_fmpy = result["plant.F"][:n]
+    out, _ = libcosim_run(ssps["ClosedLoopNonlinear"])
+    for master, f in (("fmpy", f_fmpy), ("libcosim", out["F"])):
+        dev, k = worst(f, f_rust[1:])
+        fs.report(
+            f"{master} ClosedLoopNonlinear.ssp: F(3 s) N, max |dF| vs qft step --nonlinear",
+            f"{f[-1]:.3f}, {dev:.4f} ({100 * dev / STEP:.3f}%) at t = {t_rust[k + 1]:.3f} s",
+        )
+        assert abs(f[-1] - STEP) <= 0.01 * STEP, f"{master}: nonlinear loop at {f[-1]:.2f} N after 3 s"
+        assert np.all(np.abs(f[t_rust[1:] >= 2.0] - STEP) <= 0.01 * STEP), f"{master}: not within 1% from 2 s on"
+        assert dev <= 0.01 * STEP, f"{master}: nonlinear SSP differs from qft step --nonlinear by {dev:.3f} N"
+
+
+def test_export_into_an_unwritable_folder_fails_naming_it(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    for out in (blocker, blocker / "sub"):
+        p = fs.run_qft("export", "ssp", "--out", out)
+        assert p.returncode == 2, f"--out {out}: exit {p.returncode}\n{p.stderr}"
+        assert str(out) in p.stderr and "error" in p.stderr, p.stderr
+    assert blocker.read_text() == "not a folder"
+
+
+def test_a_failed_export_leaves_nothing_half_written(tmp_path):
+    """ClosedLoop.ssp's place is taken by a folder: the export fails naming it, and leaves no
+    staging folder, no temporary file and no ClosedLoopNonlinear.ssp behind."""
+    out = tmp_path / "out"
+    (out / "ClosedLoop.ssp").mkdir(parents=True)
+    (out / "ClosedLoop.ssp" / "keep").write_text("x")
+    p = fs.run_qft("export", "ssp", "--out", out)
+    assert p.returncode == 2, p.stderr
+    assert str(out / "ClosedLoop.ssp") in p.stderr, p.stderr
+    assert sorted(x.name for x in out.iterdir()) == ["ClosedLoop.ssp"], sorted(out.iterdir())
+    assert (out / "ClosedLoop.ssp" / "keep").read_text() == "x"
