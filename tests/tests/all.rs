@@ -1,0 +1,94 @@
+//! `qft all` as a user runs it: every file from a plant, the exit status of a plant no design
+//! can serve, an unwritable output folder, and no half-written files left behind.
+
+use std::path::PathBuf;
+
+use e2e::{qft, qft_json};
+use models::actuator::Actuator;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("qft-e2e-all-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// No staging folder or temporary file is left in `dir`.
+fn nothing_half_written(dir: &std::path::Path) {
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        let name = entry.file_name().to_string_lossy().to_string();
+        assert!(!name.starts_with('.'), "left behind: {name}");
+    }
+}
+
+#[test]
+fn every_file_from_the_default_plant_and_the_design_verifies() {
+    let out = scratch("default");
+    let o = qft(&["all", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    for stage in ["[1/6] design", "[2/6] FMUs", "[3/6] SSP", "[4/6] Modelica", "[5/6] report.html", "[6/6] index.md"] {
+        assert!(stderr.contains(stage), "progress lacks {stage}: {stderr}");
+    }
+    let files = [
+        "design.json",
+        "ActuatorLinear.fmu",
+        "ActuatorNonlinear.fmu",
+        "QftController.fmu",
+        "ForceReference.fmu",
+        "ClosedLoop.ssp",
+        "ClosedLoopNonlinear.ssp",
+        "HydraulicQft/package.mo",
+        "report.html",
+        "index.md",
+    ];
+    for f in files {
+        let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(meta.len() > 0, "{f} is empty");
+    }
+    nothing_half_written(&out);
+    // The written design meets every spec on the full grid, by the analysis command.
+    let r = qft_json(&["analyze", "--json", "--design", out.join("design.json").to_str().unwrap()]);
+    for key in ["tracking_met", "within_bounds", "stability_met"] {
+        assert_eq!(r[key], true, "{key}");
+    }
+    assert_eq!(r["unstable"], 0);
+    let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+    for f in files.iter().filter(|f| **f != "index.md") {
+        assert!(index.contains(f.split('/').next().unwrap()), "index.md does not mention {f}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
+    let dir = scratch("infeasible");
+    // A wider valve uncertainty (ksp 0.0009..0.0015 m/V) is beyond the paper's PDD2 structure.
+    let text = Actuator::paper().to_toml().replacen("min = 1.1e-3", "min = 9e-4", 1).replacen("max = 1.3e-3", "max = 1.5e-3", 1);
+    let plant = dir.join("valve.toml");
+    std::fs::write(&plant, text).unwrap();
+    let out = dir.join("out");
+    let o = qft(&["all", "--plant", plant.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("rad/s"), "the message names no frequency: {stderr}");
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("No design meets the specs") && report.contains("rad/s"), "the report does not say what failed");
+    assert!(!out.join("design.json").exists(), "a failing run wrote a design");
+    nothing_half_written(&out);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_output_folder_that_cannot_be_written_is_named() {
+    let dir = scratch("unwritable");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let out = file.join("out");
+    let o = qft(&["all", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(out.to_str().unwrap()), "the folder is not named: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
