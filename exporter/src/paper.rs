@@ -13,6 +13,7 @@ use models::templates::{Template, high_frequency_spread, polygon_area};
 use serde::Serialize;
 
 use crate::inputs::InputError;
+use models::paper::{PAPER_K, TABLE2, TABLE3, TABLE4};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -20,51 +21,6 @@ pub struct Args {
     #[arg(long)]
     json: bool,
 }
-
-/// Table 2 of the paper: |Bu| and |Bl| (dB) at the design frequencies.
-const TABLE2: [(f64, f64); 10] = [
-    (0.0000, 0.0000),
-    (0.0003, -0.0004),
-    (0.0013, -0.0018),
-    (0.0300, -0.0437),
-    (0.1030, -0.1733),
-    (-1.0882, -3.8959),
-    (-6.1353, -14.0514),
-    (-30.1052, -55.7940),
-    (-35.8489, -65.5845),
-    (-41.9907, -76.4891),
-];
-
-/// Table 3: closed-loop max and min gain (dB) over 3^5 plants, no prefilter.
-const TABLE3: [(f64, f64); 10] = [
-    (0.0000, 0.0000),
-    (0.0008, 0.0002),
-    (0.0032, 0.0007),
-    (0.0777, 0.0177),
-    (0.2796, 0.0631),
-    (2.2479, 0.5656),
-    (2.7065, 1.3864),
-    (-4.7396, -17.7778),
-    (-8.3369, -21.1456),
-    (-7.1198, -23.9876),
-];
-
-/// Table 4 as printed: ("Target gain", "Achieved gain") in dB.
-const TABLE4: [(f64, f64); 10] = [
-    (0.0000, 0.0000),
-    (-0.0005, -0.0006),
-    (-0.0021, -0.0022),
-    (-0.0528, -0.0546),
-    (-0.2120, -0.2065),
-    (-4.8403, -3.8989),
-    (-12.2030, -12.1397),
-    (-31.8440, -31.6909),
-    (-36.7536, -35.9755),
-    (-43.9554, -43.6862),
-];
-
-/// The paper's PDD2 gains.
-const PAPER_K: [f64; 3] = [0.004, 0.002, 4.9778e-5];
 
 /// One figure: the paper's value, ours, their difference and whether they agree. `relation` is
 /// `=` (equal within `tolerance`) or `<=` / `>=` (the paper claims ours is at most / at least

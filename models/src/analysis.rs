@@ -329,20 +329,7 @@ pub fn mag_db(sys: &Tf, w: &[f64]) -> Vec<f64> {
 mod tests {
     use super::*;
     use crate::actuator::{Actuator, Param, grid};
-
-    /// Table 3 of the paper: max/min of |T| dB over 3^5 plants (ke, Ks, Kp, C, d varied).
-    const TABLE3: [(f64, f64); 10] = [
-        (0.0000, 0.0000),
-        (0.0008, 0.0002),
-        (0.0032, 0.0007),
-        (0.0777, 0.0177),
-        (0.2796, 0.0631),
-        (2.2479, 0.5656),
-        (2.7065, 1.3864),
-        (-4.7396, -17.7778),
-        (-8.3369, -21.1456),
-        (-7.1198, -23.9876),
-    ];
+    use crate::paper::TABLE3;
 
     #[test]
     fn table_3_is_reproduced_with_the_five_main_parameters() {

@@ -43,6 +43,7 @@
 //! - [`compensator`]: `u = sat(K (F r - y))` as it runs, continuous or sampled, with anti-windup.
 //! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the three models
 //!   behind the FMUs.
+//! - [`paper`]: the paper's published figures, the reference of the reproduction.
 //! - [`error`]: one error enum per domain.
 
 pub mod actuator;
@@ -54,6 +55,7 @@ pub mod error;
 pub mod fmi2;
 pub mod fmu;
 pub mod nonlinear;
+pub mod paper;
 pub mod ode;
 pub mod poly;
 pub mod prefilter;

@@ -43,21 +43,8 @@ impl Specs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::paper::TABLE2;
     use crate::tf::db;
-
-    /// Table 2 of the paper: |Bu| and |Bl| in dB at the design frequencies.
-    const TABLE2: [(f64, f64); 10] = [
-        (0.0000, 0.0000),
-        (0.0003, -0.0004),
-        (0.0013, -0.0018),
-        (0.0300, -0.0437),
-        (0.1030, -0.1733),
-        (-1.0882, -3.8959),
-        (-6.1353, -14.0514),
-        (-30.1052, -55.7940),
-        (-35.8489, -65.5845),
-        (-41.9907, -76.4891),
-    ];
 
     #[test]
     fn tracking_bounds_reproduce_table_2() {

@@ -3,15 +3,7 @@
 
 use e2e::{floats, qft, qft_json};
 use models::actuator::Actuator;
-
-/// Table 2 of the paper: |Bu| and |Bl| in dB at the ten design frequencies.
-const TABLE2_UPPER: [f64; 10] = [0.0, 0.0003, 0.0013, 0.0300, 0.1030, -1.0882, -6.1353, -30.1052, -35.8489, -41.9907];
-const TABLE2_LOWER: [f64; 10] =
-    [0.0, -0.0004, -0.0018, -0.0437, -0.1733, -3.8959, -14.0514, -55.7940, -65.5845, -76.4891];
-
-/// Table 3 of the paper: closed-loop max and min gain (dB) over 3^5 plants, no prefilter.
-const TABLE3_MAX: [f64; 10] = [0.0, 0.0008, 0.0032, 0.0777, 0.2796, 2.2479, 2.7065, -4.7396, -8.3369, -7.1198];
-const TABLE3_MIN: [f64; 10] = [0.0, 0.0002, 0.0007, 0.0177, 0.0631, 0.5656, 1.3864, -17.7778, -21.1456, -23.9876];
+use models::paper::{TABLE2, TABLE3};
 
 fn assert_close(got: &[f64], want: &[f64], tol: f64, what: &str) {
     assert_eq!(got.len(), want.len(), "{what}");
@@ -26,10 +18,10 @@ fn table_2_and_table_3_through_the_program() {
     assert_eq!(r["plants"], 243);
     assert_close(&floats(&r["frequencies"]), &[0.01, 0.05, 0.1, 0.5, 1.0, 5.0, 10.0, 50.0, 70.0, 100.0], 0.0, "w");
     // Table 2 is printed to four decimals: half a unit in the last place.
-    assert_close(&floats(&r["upper_db"]), &TABLE2_UPPER, 0.5e-4, "Bu");
-    assert_close(&floats(&r["lower_db"]), &TABLE2_LOWER, 0.5e-4, "Bl");
-    assert_close(&floats(&r["cl_max_db"]), &TABLE3_MAX, 0.01, "Table 3 max");
-    assert_close(&floats(&r["cl_min_db"]), &TABLE3_MIN, 0.01, "Table 3 min");
+    assert_close(&floats(&r["upper_db"]), &TABLE2.map(|t| t.0), 0.5e-4, "Bu");
+    assert_close(&floats(&r["lower_db"]), &TABLE2.map(|t| t.1), 0.5e-4, "Bl");
+    assert_close(&floats(&r["cl_max_db"]), &TABLE3.map(|t| t.0), 0.01, "Table 3 max");
+    assert_close(&floats(&r["cl_min_db"]), &TABLE3.map(|t| t.1), 0.01, "Table 3 min");
     assert_eq!(r["tracking_met"], true);
 }
 
