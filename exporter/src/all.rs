@@ -113,8 +113,8 @@ fn build(actuator: &Actuator, dir: &Path) -> Result<bool, ExportError> {
     };
     let d = &outcome.design;
     write(&dir.join("design.json"), &d.to_json())?;
-    stage(2, STAGES, "FMUs", || export_fmus(d, actuator, dir))?;
-    stage(3, STAGES, "SSP systems", || crate::ssp::export_ssp(d, actuator, dir))?;
+    let fmus = stage(2, STAGES, "FMUs", || export_fmus(d, actuator, dir))?;
+    stage(3, STAGES, "SSP systems", || crate::ssp::write_ssps(d, actuator, &fmus, dir))?;
     stage(4, STAGES, "Modelica package", || crate::modelica::export_modelica(d, actuator, dir))?;
     stage(5, STAGES, "report.html", || write_report(d, actuator, None, dir))?;
     stage(6, STAGES, "index.md", || write(&dir.join("index.md"), &index_md()))?;

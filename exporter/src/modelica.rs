@@ -129,11 +129,9 @@ pub fn export_modelica(design: &Design, actuator: &Actuator, out: &Path) -> Resu
     }
     // Move an earlier export aside, put the new one in its place, then drop the old one.
     let had_old = target.exists();
-    if had_old {
-        if let Err(e) = std::fs::rename(&target, &old) {
-            let _ = std::fs::remove_dir_all(&staging);
-            return Err(write_error(&target, e));
-        }
+    if had_old && let Err(e) = std::fs::rename(&target, &old) {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(write_error(&target, e));
     }
     if let Err(e) = std::fs::rename(&staging, &target) {
         if had_old {

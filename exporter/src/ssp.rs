@@ -92,27 +92,53 @@ fn write_error(path: &Path, e: impl std::fmt::Display) -> ExportError {
     ExportError::Write { path: path.display().to_string(), message: e.to_string() }
 }
 
-/// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`. The FMUs are exported into
-/// a staging folder inside `out` and both archives are written to temporary files there; only
-/// when both are complete are they renamed into place, and the staging folder is always removed.
+/// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`, exporting the four FMUs
+/// they hold into a staging folder inside `out` first (removed afterwards).
 pub fn export_ssp(design: &Design, actuator: &Actuator, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
-    std::fs::create_dir_all(out).map_err(|e| write_error(out, e))?;
-    let staging = out.join(format!(".ssp-staging-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&staging);
-    // A folder we cannot create anything in is reported by its own name.
-    std::fs::create_dir(&staging).map_err(|e| write_error(out, e))?;
-    let result = stage(design, actuator, out, &staging);
+    let staging = staging_folder(out, "fmus")?;
+    let result = export_fmus(design, actuator, &staging).and_then(|fmus| write_ssps(design, actuator, &fmus, out));
     let _ = std::fs::remove_dir_all(&staging);
     result
 }
 
-fn stage(design: &Design, actuator: &Actuator, out: &Path, staging: &Path) -> Result<Vec<PathBuf>, ExportError> {
-    let fmus = export_fmus(design, actuator, &staging.join("fmus"))?;
+/// `out/.ssp-<what>-<pid>`, created empty (with `out`); a folder we cannot create anything in is
+/// reported by its own name.
+fn staging_folder(out: &Path, what: &str) -> Result<PathBuf, ExportError> {
+    std::fs::create_dir_all(out).map_err(|e| write_error(out, e))?;
+    let staging = out.join(format!(".ssp-{what}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&staging);
+    std::fs::create_dir(&staging).map_err(|e| write_error(out, e))?;
+    Ok(staging)
+}
+
+/// Writes both systems into `out` around FMUs already exported for this design and plant (the
+/// paths [`export_fmus`] returned; `qft all` passes the ones it wrote). Both archives are written
+/// to temporary files in a staging folder and renamed into place only when both are complete, so
+/// a failure leaves no half-written file.
+pub fn write_ssps(
+    design: &Design,
+    actuator: &Actuator,
+    fmus: &[PathBuf],
+    out: &Path,
+) -> Result<Vec<PathBuf>, ExportError> {
+    let staging = staging_folder(out, "staging")?;
+    let result = stage(design, actuator, fmus, out, &staging);
+    let _ = std::fs::remove_dir_all(&staging);
+    result
+}
+
+fn stage(
+    design: &Design,
+    actuator: &Actuator,
+    fmus: &[PathBuf],
+    out: &Path,
+    staging: &Path,
+) -> Result<Vec<PathBuf>, ExportError> {
     let mut staged = Vec::new();
     for plant in [Plant::Linear, Plant::Nonlinear] {
         let ssd = system_structure(design, actuator, plant);
         let tmp = staging.join(plant.file_name());
-        write_archive(&tmp, &ssd, &fmus).map_err(|e| write_error(&out.join(plant.file_name()), e))?;
+        write_archive(&tmp, &ssd, fmus).map_err(|e| write_error(&out.join(plant.file_name()), e))?;
         staged.push((tmp, out.join(plant.file_name())));
     }
     let mut written = Vec::new();

@@ -119,3 +119,34 @@ pub fn run(args: &Args) -> Result<ExitCode, StepError> {
     }
     Ok(ExitCode::SUCCESS)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(nonlinear: bool, amplitude: f64) -> Args {
+        Args { design: "paper".into(), plant: None, amplitude, t_end: 3.0, dt: 1e-3, json: true, nonlinear }
+    }
+
+    #[test]
+    fn the_nonlinear_loop_starts_at_the_operating_point_and_settles() {
+        let d = models::design::Design::paper();
+        let plant = models::actuator::Actuator::paper().nominal();
+        let (t, f) = nonlinear_loop(&d, &plant, &args(true, 1000.0)).unwrap();
+        assert_eq!((t.len(), f.len()), (3001, 3001));
+        assert!((t[3000] - 3.0).abs() < 1e-12 && f[0].abs() < 1e-9);
+        assert!((f[3000] - 1000.0).abs() < 10.0, "F(3 s) = {}", f[3000]);
+    }
+
+    #[test]
+    fn a_small_nonlinear_step_stays_near_the_linear_loop() {
+        // 100 N: the valve opens 0.2 mm, far beyond the 2 um dead band, and nothing saturates.
+        let d = models::design::Design::paper();
+        let plant = models::actuator::Actuator::paper().nominal();
+        let (_, nonlinear) = nonlinear_loop(&d, &plant, &args(true, 100.0)).unwrap();
+        let t = plant.tf().series(&d.controller).feedback(&Tf::gain(1.0));
+        let (_, linear) = d.prefilter.series(&t).to_ss().unwrap().step(3.0, 1e-3).unwrap();
+        let worst = nonlinear.iter().zip(&linear).map(|(a, b)| (a - 100.0 * b).abs()).fold(0.0, f64::max);
+        assert!(worst < 2.0, "{worst} N of 100 N");
+    }
+}

@@ -109,6 +109,34 @@ def test_each_class_compiles_balanced_with_si_units(package):
     assert nonlinear.parameters["beta"].value == 2e8 and nonlinear.parameters["Ps"].unit == "Pa"
 
 
+def test_actuator_linear_is_g_of_s(package):
+    """ActuatorLinear's physical equations against the package's TransferFunction block holding
+    G(s)'s coefficients, computed here from Table 1: the same open-loop response to 10 mV."""
+    rm = fs.require("rumoca")
+    p = {name: value for name, (value, _) in fs.TABLE1.items()}
+    num = [p["ksp"] * p["Ks"] * p["ke"] * (p["Ai"] + p["Ao"])]
+    hydraulic = np.polyadd(np.polymul([p["C"], p["Kp"]], [p["ma"], p["d"], p["ke"]]), [p["Ai"] ** 2 + p["Ao"] ** 2, 0.0])
+    den = np.polymul([p["tau"], 1.0], hydraulic)
+
+    def literal(c):
+        return "{" + ", ".join(repr(float(x)) for x in c) + "}"
+
+    source = f"""model CheckG
+  {PACKAGE}.TransferFunction g(b = {literal(num)}, a = {literal(den)});
+  {PACKAGE}.ActuatorLinear plant;
+equation
+  g.u = 0.01;
+  plant.V = 0.01;
+end CheckG;
+"""
+    m = rm.Session(roots=[str(package.parent.parent)]).loads(source, model="CheckG")
+    r = m.simulate(t=(0.0, T_END), dt=DT, config=rm.SimConfig(solver="rk-like", rtol=1e-10, atol=1e-12))
+    g, f = np.asarray(r["g.y"]), np.asarray(r["plant.F"])
+    dev = np.max(np.abs(g - f))
+    fs.report("rumoca ActuatorLinear vs TransferFunction G(s), 10 mV open loop: max |dF| N", f"{dev:.3e} of {f[-1]:.2f} N")
+    assert f[-1] > 400.0 and dev <= 1e-6 * f[-1]
+
+
 def test_linear_closed_loop_matches_rust(package):
     t, r = simulate(package, "Examples.ClosedLoop")
     grid, f_rust = rust()
@@ -119,7 +147,7 @@ def test_linear_closed_loop_matches_rust(package):
     fs.report("rumoca ClosedLoop simulate s", f"{r.metrics.get('simulate_seconds')}")
     assert diff[k] <= 0.005 * STEP, f"rumoca's ClosedLoop differs from qft step by {diff[k]:.4f} N at t = {grid[k]} s"
     u = np.asarray(r["controller.u"])
-    assert not np.any(np.asarray(r["controller.hold"])) and np.max(np.abs(u)) < 10.0
+    assert not np.any(np.asarray(r["controller.windup"])) and np.max(np.abs(u)) < 10.0
 
 
 def test_nonlinear_closed_loop_matches_rust(package):
@@ -139,16 +167,37 @@ def test_nonlinear_closed_loop_matches_rust(package):
     assert abs(np.asarray(r["plant.Pi"])[0] - pm) < 1e-6 * pm and abs(np.asarray(r["plant.F"])[0]) < 1e-9
 
 
-def test_saturation_and_anti_windup(package):
-    """A 100 kN reference drives u into its 10 V limit: u stays within it and K's states are held
-    (hold is active) instead of winding up."""
-    t, r = simulate(package, "Examples.ClosedLoop", params={"reference.height": 1e5})
-    u, hold = np.asarray(r["controller.u"]), np.asarray(r["controller.hold"])
+def test_saturation_and_anti_windup(package, tmp_path_factory):
+    """A 100 kN reference drives u into its 10 V limit: u stays within it, the anti-windup acts
+    and the loop still settles. The FMU loop (fmu_loop.py, the same reference) is the comparison:
+    its anti-windup holds K's states per communication step, the Modelica block projects away
+    the outward part of K's rate continuously (see QftController's documentation), so they differ
+    while saturated; the difference is reported."""
+    height = 1e5
+    t, r = simulate(package, "Examples.ClosedLoop", params={"reference.height": height})
+    u, windup = np.asarray(r["controller.u"]), np.asarray(r["controller.windup"])
     v = np.asarray(r["controller.v"])
-    fs.report("rumoca 100 kN step: max u V, max v V, time held s", f"{u.max():.4f}, {v.max():.3f}, {DT * np.count_nonzero(hold):.3f}")
+    f = on_grid(t, r["plant.F"], np.arange(0, round(T_END / DT) + 1) * DT)
+    fmus = fs.exported(tmp_path_factory)
+    from fmu_loop import closed_loop
+
+    _, f_fmu, records, _ = closed_loop(fmus["QftController"], fmus["ActuatorLinear"], amplitude=height)
+    diff = np.abs(f - np.asarray(f_fmu))
+    k = int(np.argmax(diff))
+    u_fmu = np.array([rec["u"] for rec in records[1:]])
+    fs.report(
+        "rumoca 100 kN step: max u V, max v V, time with anti-windup active s",
+        f"{u.max():.4f}, {v.max():.3f}, {np.count_nonzero(windup) * T_END / len(windup):.3f}",
+    )
+    fs.report(
+        "rumoca vs FMU loop (fmpy), 100 kN saturated step: max |dF| N",
+        f"{diff[k]:.1f} ({100 * diff[k] / height:.2f}% of the step) at t = {k * DT:.3f} s; FMU saturated for "
+        f"{np.count_nonzero(u_fmu >= 10.0 - 1e-12)} ms; F(3 s) {f[-1]:.1f} vs {f_fmu[-1]:.1f} N",
+    )
     assert u.max() == pytest.approx(10.0) and u.min() >= -10.0 - 1e-9
-    assert np.any(hold), "u saturated but K's states were never held"
-    assert v.max() < 20.0, f"the controller wound up to v = {v.max()} V"
+    assert np.any(windup > 0), "u saturated but the anti-windup never acted"
+    assert abs(f[-1] - height) <= 0.01 * height and abs(f_fmu[-1] - height) <= 0.01 * height
+    assert diff[k] <= 0.1 * height, f"saturated loops differ by {diff[k]:.0f} N"
 
 
 def test_export_into_an_unwritable_folder_fails_naming_it(tmp_path):
@@ -169,3 +218,24 @@ def test_a_second_export_replaces_the_package_whole(tmp_path):
     assert p.returncode == 0, p.stderr
     assert sorted(x.name for x in out.iterdir()) == [PACKAGE]
     assert sorted(x.name for x in (out / PACKAGE).iterdir()) == ["package.mo", "package.order"]
+
+
+def test_export_of_a_design_and_plant_file_matches_rust(tmp_path, tmp_path_factory):
+    """--design FILE --plant FILE: the package's defaults are that design and plant, and its
+    ClosedLoop follows `qft step` with the same files."""
+    from ssp_inputs import custom_inputs
+
+    c = custom_inputs(tmp_path_factory)
+    p = fs.run_qft("export", "modelica", "--out", tmp_path, "--design", c["design"], "--plant", c["plant"])
+    assert p.returncode == 0, p.stderr
+    package = tmp_path / PACKAGE / "package.mo"
+    assert load(package, "ActuatorNonlinear").parameters["ke"].value == 6e4
+    t, r = simulate(package, "Examples.ClosedLoop")
+    out = fs.run_qft("step", "--json", "--design", c["design"], "--plant", c["plant"])
+    assert out.returncode == 0, out.stderr
+    ref = json.loads(out.stdout)
+    grid, f_rust = np.array(ref["t"]), np.array(ref["F"])
+    diff = np.abs(on_grid(t, r["plant.F"], grid) - f_rust)
+    fs.report("rumoca ClosedLoop, custom design and plant, vs qft step: max |dF| N", f"{diff.max():.3e}")
+    assert np.max(np.abs(f_rust - rust()[1])) > 10.0, "the custom design should change the response"
+    assert diff.max() <= 0.005 * STEP

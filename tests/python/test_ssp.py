@@ -290,3 +290,39 @@ def test_a_failed_export_leaves_nothing_half_written(tmp_path):
     assert str(out / "ClosedLoop.ssp") in p.stderr, p.stderr
     assert sorted(x.name for x in out.iterdir()) == ["ClosedLoop.ssp"], sorted(out.iterdir())
     assert (out / "ClosedLoop.ssp" / "keep").read_text() == "x"
+
+
+def test_the_nonlinear_reference_is_the_fmu_loop(tmp_path_factory):
+    """`qft step --nonlinear` is, sample by sample, the controller and nonlinear plant FMUs in
+    fmpy with no delay (fmu_loop.py's master): the same Rust models at the same 1 ms step."""
+    from fmu_loop import closed_loop
+
+    fmus = fs.exported(tmp_path_factory)
+    _, f_fmu, _, _ = closed_loop(fmus["QftController"], fmus["ActuatorNonlinear"], amplitude=STEP)
+    _, f_rust = rust(nonlinear=True)
+    dev, k = worst(f_fmu, f_rust)
+    fs.report("qft step --nonlinear vs FMU loop (fmpy, no delay): max |dF| N", f"{dev:.3e}")
+    assert dev <= 1e-6 * STEP, f"qft step --nonlinear differs from the FMU loop by {dev} N at sample {k}"
+
+
+def test_export_of_a_design_and_plant_file_matches_rust(tmp_path, tmp_path_factory):
+    """--design FILE --plant FILE: the bindings carry that design and plant, and libcosim's run
+    of the system follows `qft step` with the same files."""
+    from ssp_inputs import custom_inputs
+
+    c = custom_inputs(tmp_path_factory)
+    p = fs.run_qft("export", "ssp", "--out", tmp_path, "--design", c["design"], "--plant", c["plant"])
+    assert p.returncode == 0, p.stderr
+    folder = unpacked(tmp_path / "ClosedLoop.ssp", tmp_path / "unpacked")
+    root = _xml(folder / SSD)
+    assert bindings(root, "plant")["ke"] == (6e4, "N/m")
+    num = c["design_data"]["controller"]["num"]
+    assert [bindings(root, "controller")[f"K_num[{i}]"][0] for i in range(1, len(num) + 1)] == num
+    out, _ = libcosim_run(tmp_path / "ClosedLoop.ssp")
+    step = fs.run_qft("step", "--json", "--design", c["design"], "--plant", c["plant"])
+    assert step.returncode == 0, step.stderr
+    f_rust = np.array(json.loads(step.stdout)["F"])
+    dev, k = worst(out["F"], f_rust[1:])
+    fs.report("libcosim ClosedLoop.ssp, custom design and plant, vs qft step: max |dF| N", f"{dev:.4f}")
+    assert np.max(np.abs(f_rust - rust()[1])) > 10.0, "the custom design should change the response"
+    assert dev <= BOUND

@@ -65,7 +65,7 @@ b padded with leading zeros. Written with explicit equations, so it needs no lib
     Real rf(unit = "N") "prefiltered reference F(s) r";
     Real e(unit = "N") "error rf - y";
     Real v(unit = "V") "controller output before saturation";
-    Boolean hold "conditional integration: K's states held";
+    Real windup(unit = "V/s") "rate of v from K's states that the anti-windup removes (0 when unsaturated)";
   protected
     parameter Integer nf = size(F_den, 1) - 1;
     parameter Integer nk = size(K_den, 1) - 1;
@@ -79,7 +79,7 @@ b padded with leading zeros. Written with explicit equations, so it needs no lib
     Real xk[nk](each start = 0, each fixed = true) "controller states";
     Real dxf[nf] "prefilter state derivatives";
     Real dxk[nk] "controller state derivatives when not held";
-    Real dv "rate of v with the inputs held";
+    Real dvk(unit = "V/s") "rate of v that K's states give, with the inputs held";
   equation
     dxf[1] = (r - F_den[2:nf + 1] * xf) / F_den[1];
     for i in 2:nf loop
@@ -93,19 +93,19 @@ b padded with leading zeros. Written with explicit equations, so it needs no lib
       dxk[i] = xk[i - 1];
     end for;
     v = kc * xk + kd * e;
-    dv = kd * (fc * dxf) + kc * dxk;
-    hold = (v > u_max and dv > 0) or (v < u_min and dv < 0);
-    for i in 1:nk loop
-      der(xk[i]) = if hold then 0 else dxk[i];
-    end for;
+    dvk = kc * dxk;
+    windup = noEvent(if v > u_max then max(dvk, 0) else if v < u_min then min(dvk, 0) else 0);
+    der(xk) = dxk - windup / (kc * kc) * kc;
     u = min(max(v, u_min), u_max);
     annotation(Documentation(info = "<html><p>Prefilter F(s) = F_num/F_den on the reference r, controller
 K(s) = K_num/K_den on the error F r - y, output u = clamp(K (F r - y), u_min, u_max). Both are state-space
 realisations (controllable canonical form) written as explicit equations; the default coefficients are the exported
-design's.</p><p>Anti-windup by conditional integration, as QftController.fmu does it: while v is beyond a limit and
-the states would drive it further out (dv, the rate of v with r and y held, points outwards), K's states are held;
-the prefilter keeps running. The FMU applies this test once per communication step to the step's proposed state
-change; here it is applied continuously.</p><p>u depends directly on r and y (a biproper K).</p></html>"));
+design's.</p><p>Anti-windup, the continuous-time form of QftController.fmu's conditional integration: while v is
+beyond a limit, the part of K's state rate that would drive v further out (dvk, the rate of v that K's states give
+with r and y held) is projected away (windup), so K does not wind up; the prefilter keeps running. The FMU instead
+holds K's states for a whole communication step when that step's change of v points outwards; holding the states
+outright in continuous time makes the hold switch on and off endlessly (a sliding mode) at the limit, which the
+projection avoids. The two agree while u is inside its limits and differ in detail while it is saturated.</p><p>u depends directly on r and y (a biproper K).</p></html>"));
   end QftController;
 
   model ActuatorLinear "Linearised hydraulic force actuator G(s), voltage V to force deviation F"
