@@ -150,13 +150,16 @@ fn index_md() -> String {
      | `report.html` | the design report: Nichols chart, bounds, closed-loop plots, spec margins, the paper reproduced |\n\n\
      ## Run it\n\n\
      ```sh\n\
-     # fmpy (pip install fmpy)\n\
+     # fmpy (pip install fmpy): one FMU, then the closed loop\n\
      fmpy simulate ActuatorLinear.fmu\n\
      python -c \"from fmpy.ssp.simulation import simulate_ssp; r = simulate_ssp('ClosedLoop.ssp', stop_time=3, step_size=1e-3); print(r['plant.F'][-1])\"\n\
-     # libcosim (pip install libcosimpy)\n\
-     python -c \"from libcosimpy.CosimExecution import CosimExecution; e = CosimExecution.from_ssp_file('ClosedLoop.ssp', step_size=int(1e6)); e.simulate_until(int(3e9))\"\n\
-     # a Modelica tool, e.g. OpenModelica: load HydraulicQft/package.mo and simulate HydraulicQft.ClosedLoop\n\
-     omc --simulate HydraulicQft/package.mo  # or: in OMEdit, open the package and simulate ClosedLoop\n\
+     # libcosim (pip install libcosimpy); times in nanoseconds\n\
+     python -c \"from libcosimpy.CosimExecution import CosimExecution; e = CosimExecution.from_ssp_file('ClosedLoop.ssp', step_size=1000000); e.simulate_until(3000000000)\"\n\
+     # rumoca (pip install rumoca)\n\
+     python -c \"import rumoca; m = rumoca.Session(roots=['.']).load('HydraulicQft/package.mo', model='HydraulicQft.Examples.ClosedLoop'); r = m.simulate(t=(0, 3), dt=1e-3)\"\n\
+     # OpenModelica: a script run.mos with\n\
+     #   loadFile(\"HydraulicQft/package.mo\"); simulate(HydraulicQft.Examples.ClosedLoop);\n\
+     omc run.mos\n\
      ```\n"
         .to_string()
 }
