@@ -14,7 +14,7 @@ use models::design::Design;
 use models::qft::{Options, design};
 
 use crate::fmu::{ExportError, export_fmus};
-use crate::inputs::InputError;
+use crate::inputs::ExportArgs;
 use crate::report::{ReportData, report_html};
 
 #[derive(clap::Args, Debug)]
@@ -37,44 +37,30 @@ fn stage<T>(n: usize, of: usize, name: &str, f: impl FnOnce() -> T) -> T {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), ExportError> {
-    std::fs::write(path, text).map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })
-}
-
-/// The report alone, for an existing design: `qft export report`.
-#[derive(clap::Args, Debug)]
-pub struct ReportArgs {
-    /// `paper` or a design JSON file.
-    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
-    design: String,
-    /// Plant file (TOML); default: the paper's actuator.
-    #[arg(long, value_name = "FILE.toml")]
-    plant: Option<PathBuf>,
-    /// Output folder, created if missing.
-    #[arg(long, value_name = "DIR", default_value = "out")]
-    out: PathBuf,
-}
-
-fn actuator(plant: &Option<PathBuf>) -> Result<Actuator, InputError> {
-    Ok(match plant {
-        Some(path) => Actuator::from_file(path)?,
-        None => Actuator::paper(),
-    })
+    std::fs::write(path, text)
+        .map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })
 }
 
 /// Writes `report.html` for a design, atomically.
-fn write_report(design: &Design, actuator: &Actuator, failure: Option<String>, out: &Path) -> Result<PathBuf, ExportError> {
+fn write_report(
+    design: &Design,
+    actuator: &Actuator,
+    failure: Option<String>,
+    out: &Path,
+) -> Result<PathBuf, ExportError> {
     let data = ReportData::new(design, actuator, failure);
     let html = report_html(&data, &crate::paper::reproduction_json());
     let path = out.join("report.html");
     let tmp = out.join(".report.html.tmp");
     write(&tmp, &html)?;
-    std::fs::rename(&tmp, &path).map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })?;
+    std::fs::rename(&tmp, &path)
+        .map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })?;
     Ok(path)
 }
 
-pub fn run_report(args: &ReportArgs) -> Result<ExitCode, ExportError> {
-    let design = crate::inputs::design(&args.design)?;
-    let actuator = actuator(&args.plant)?;
+/// `qft export report`: the report alone, for an existing design.
+pub fn run_report(args: &ExportArgs) -> Result<ExitCode, ExportError> {
+    let (design, actuator) = args.load()?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| ExportError::Write { path: args.out.display().to_string(), message: e.to_string() })?;
     println!("wrote {}", write_report(&design, &actuator, None, &args.out)?.display());
@@ -82,9 +68,10 @@ pub fn run_report(args: &ReportArgs) -> Result<ExitCode, ExportError> {
 }
 
 pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
-    let actuator = actuator(&args.plant)?;
+    let actuator = crate::inputs::actuator(args.plant.as_deref())?;
     let out = &args.out;
-    std::fs::create_dir_all(out).map_err(|e| ExportError::Write { path: out.display().to_string(), message: e.to_string() })?;
+    std::fs::create_dir_all(out)
+        .map_err(|e| ExportError::Write { path: out.display().to_string(), message: e.to_string() })?;
     let staging = out.join(format!(".qft-all-{}", std::process::id()));
     std::fs::create_dir_all(&staging)
         .map_err(|e| ExportError::Write { path: staging.display().to_string(), message: e.to_string() })?;
@@ -100,7 +87,9 @@ pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
 /// is written then, saying which spec failed where).
 fn build(actuator: &Actuator, dir: &Path) -> Result<bool, ExportError> {
     const STAGES: usize = 6;
-    let outcome = stage(1, STAGES, "design (templates .. verify)", || design(actuator, &models::specs::Specs::paper(), &Options::default()));
+    let outcome = stage(1, STAGES, "design (templates .. verify)", || {
+        design(actuator, &models::specs::Specs::paper(), &Options::default())
+    });
     let outcome = match outcome {
         Ok(o) => o,
         Err(why) => {

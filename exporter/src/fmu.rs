@@ -11,22 +11,8 @@ use models::design::Design;
 use models::fmi2::info::ModelInfo;
 use zip::write::SimpleFileOptions;
 
-use crate::inputs::{InputError, design};
+use crate::inputs::{ExportArgs, InputError};
 use crate::modeldesc::model_description;
-
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    /// `paper` (the paper's K and F) or a design JSON file.
-    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
-    design: String,
-    /// Plant file (TOML) whose nominal values become the plant FMUs' parameter start values;
-    /// default: the paper's actuator.
-    #[arg(long, value_name = "FILE.toml")]
-    plant: Option<PathBuf>,
-    /// Output folder, created if missing.
-    #[arg(long, value_name = "DIR", default_value = "out")]
-    out: PathBuf,
-}
 
 /// A failure while writing FMUs.
 #[derive(Debug, thiserror::Error)]
@@ -45,12 +31,8 @@ fn write_error(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
     move |e| ExportError::Write { path: path.display().to_string(), message: e.to_string() }
 }
 
-pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
-    let design = design(&args.design)?;
-    let actuator = match &args.plant {
-        Some(path) => Actuator::from_file(path).map_err(InputError::from)?,
-        None => Actuator::paper(),
-    };
+pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
+    let (design, actuator) = args.load()?;
     for path in export_fmus(&design, &actuator, &args.out)? {
         println!("wrote {}", path.display());
     }
@@ -75,7 +57,12 @@ pub fn export_fmus(design: &Design, actuator: &Actuator, out: &Path) -> Result<V
 
 /// One FMU, with the resource its binary reads, written to a temporary file in `out` and renamed
 /// into place, so a failed export never leaves a half-written FMU.
-fn write_fmu(info: &ModelInfo, so: &Path, resource: Option<(&str, &String)>, out: &Path) -> Result<PathBuf, ExportError> {
+fn write_fmu(
+    info: &ModelInfo,
+    so: &Path,
+    resource: Option<(&str, &String)>,
+    out: &Path,
+) -> Result<PathBuf, ExportError> {
     let path = out.join(format!("{}.fmu", info.model_identifier));
     let tmp = out.join(format!(".{}.fmu.tmp", info.model_identifier));
     let binary = std::fs::read(so).map_err(write_error(so))?;

@@ -33,12 +33,39 @@ pub struct PlantArgs {
     pub points: usize,
 }
 
+/// `--plant FILE.toml`, or the paper's actuator without it.
+pub fn actuator(plant: Option<&std::path::Path>) -> Result<Actuator, InputError> {
+    Ok(match plant {
+        Some(path) => Actuator::from_file(path)?,
+        None => Actuator::paper(),
+    })
+}
+
+/// The inputs of every command that writes files for other tools: a design, a plant, a folder.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// `paper` (the paper's K and F) or a design JSON file.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    pub design: String,
+    /// Plant file (TOML) whose nominal values parameterise the plant models; default: the paper's
+    /// actuator.
+    #[arg(long, value_name = "FILE.toml")]
+    pub plant: Option<PathBuf>,
+    /// Output folder, created if missing.
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out: PathBuf,
+}
+
+impl ExportArgs {
+    /// The design and the plant the flags name.
+    pub fn load(&self) -> Result<(Design, Actuator), InputError> {
+        Ok((design(&self.design)?, actuator(self.plant.as_deref())?))
+    }
+}
+
 impl PlantArgs {
     pub fn actuator(&self) -> Result<Actuator, InputError> {
-        Ok(match &self.plant {
-            Some(path) => Actuator::from_file(path)?,
-            None => Actuator::paper(),
-        })
+        actuator(self.plant.as_deref())
     }
 
     /// The Cartesian plant set the flags describe.

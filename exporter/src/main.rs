@@ -8,8 +8,8 @@ mod design_cmd;
 mod fmu;
 mod fmudoc;
 mod inputs;
-mod modelica;
 mod modeldesc;
+mod modelica;
 mod paper;
 mod report;
 mod ssp;
@@ -47,13 +47,13 @@ enum Command {
 #[derive(Subcommand)]
 enum Export {
     /// ActuatorLinear.fmu, ActuatorNonlinear.fmu, QftController.fmu, ForceReference.fmu (FMI 2.0 co-simulation).
-    Fmu(fmu::Args),
+    Fmu(inputs::ExportArgs),
     /// report.html for a design: Nichols chart, bounds, closed-loop plots, margins, the paper reproduced.
-    Report(all::ReportArgs),
+    Report(inputs::ExportArgs),
     /// ClosedLoop.ssp and ClosedLoopNonlinear.ssp (SSP 1.0: reference, controller and plant wired, with ParameterBindings).
-    Ssp(ssp::Args),
+    Ssp(inputs::ExportArgs),
     /// HydraulicQft/package.mo: a self-contained Modelica package with the plants, controller and closed loops.
-    Modelica(modelica::Args),
+    Modelica(inputs::ExportArgs),
 }
 
 fn main() -> ExitCode {

@@ -72,7 +72,8 @@ pub fn model_description(info: &ModelInfo) -> String {
     for u in info.units() {
         open(&mut w, "Unit", &[("name", u.name.into())]);
         let exps = [("kg", u.kg), ("m", u.m), ("s", u.s), ("A", u.a)];
-        let attrs: Vec<(&str, String)> = exps.iter().filter(|(_, e)| *e != 0).map(|(k, e)| (*k, e.to_string())).collect();
+        let attrs: Vec<(&str, String)> =
+            exps.iter().filter(|(_, e)| *e != 0).map(|(k, e)| (*k, e.to_string())).collect();
         empty(&mut w, "BaseUnit", &attrs);
         close(&mut w, "Unit");
     }
@@ -83,7 +84,11 @@ pub fn model_description(info: &ModelInfo) -> String {
     }
     close(&mut w, "LogCategories");
     let e = info.default_experiment;
-    empty(&mut w, "DefaultExperiment", &[("startTime", num(e.start)), ("stopTime", num(e.stop)), ("stepSize", num(e.step))]);
+    empty(
+        &mut w,
+        "DefaultExperiment",
+        &[("startTime", num(e.start)), ("stopTime", num(e.stop)), ("stepSize", num(e.step))],
+    );
     open(&mut w, "ModelVariables", &[]);
     for (vr, v) in info.variables.iter().enumerate() {
         let mut attrs = vec![
@@ -147,8 +152,16 @@ mod tests {
     fn elements_come_in_schema_order_and_carry_the_guid() {
         let info = models::fmu::actuator_linear::info(&Actuator::paper());
         let xml = model_description(&info);
-        let order = ["<CoSimulation", "<UnitDefinitions", "<LogCategories", "<DefaultExperiment", "<ModelVariables", "<ModelStructure"];
-        let positions: Vec<usize> = order.iter().map(|e| xml.find(e).unwrap_or_else(|| panic!("{e} missing"))).collect();
+        let order = [
+            "<CoSimulation",
+            "<UnitDefinitions",
+            "<LogCategories",
+            "<DefaultExperiment",
+            "<ModelVariables",
+            "<ModelStructure",
+        ];
+        let positions: Vec<usize> =
+            order.iter().map(|e| xml.find(e).unwrap_or_else(|| panic!("{e} missing"))).collect();
         assert!(positions.windows(2).all(|p| p[0] < p[1]), "{positions:?}");
         assert!(xml.contains(&format!("guid=\"{}\"", info.guid())));
         assert!(xml.contains("fmiVersion=\"2.0\""));

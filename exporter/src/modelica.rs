@@ -15,32 +15,15 @@ use models::design::Design;
 use models::nonlinear::NonlinearParams;
 
 use crate::fmu::ExportError;
-use crate::inputs::{InputError, design};
-
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    /// `paper` (the paper's K and F) or a design JSON file.
-    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
-    design: String,
-    /// Plant file (TOML); its nominal values become the plants' parameter defaults. Default: the paper's actuator.
-    #[arg(long, value_name = "FILE.toml")]
-    plant: Option<PathBuf>,
-    /// Output folder, created if missing; the package is DIR/HydraulicQft/package.mo.
-    #[arg(long, value_name = "DIR", default_value = "out")]
-    out: PathBuf,
-}
+use crate::inputs::ExportArgs;
 
 /// The package's name and folder.
 pub const PACKAGE: &str = "HydraulicQft";
 
 const TEMPLATE: &str = include_str!("modelica/package.mo");
 
-pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
-    let design = design(&args.design)?;
-    let actuator = match &args.plant {
-        Some(path) => Actuator::from_file(path).map_err(InputError::from)?,
-        None => Actuator::paper(),
-    };
+pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
+    let (design, actuator) = args.load()?;
     println!("wrote {}", export_modelica(&design, &actuator, &args.out)?.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -88,7 +88,12 @@ fn nichols(d: &ReportData) -> String {
             pts.iter().map(|&(p, g)| (here.0 + (p - t.nominal.0), g + kg)).collect()
         };
         series.push(Series::many("", color, Style::Polygon, vec![shift(&t.hull)]));
-        series.push(Series::many("", color, Style::Line { width: 1.0, dashed: true }, vec![closed(shift(&t.boundary))]));
+        series.push(Series::many(
+            "",
+            color,
+            Style::Line { width: 1.0, dashed: true },
+            vec![closed(shift(&t.boundary))],
+        ));
         let tracking = Bound::new(Spec::Tracking { allowed_db: allowed[i] }, t, 2.0, 0.1);
         let stability = Bound::new(Spec::Stability { m: specs.m }, t, 2.0, 0.1);
         series.push(Series::many(
@@ -189,7 +194,12 @@ fn bode(d: &ReportData, prefilter: bool) -> String {
             Series::many(name, "#1f77b4", Style::Line { width: 0.8, dashed: false }, parts).with_opacity(0.35),
             Series::line("upper bound |Bu|", "#d62728", bound(&specs.upper)),
             Series::line("lower bound |Bl|", "#2ca02c", bound(&specs.lower)),
-            Series::many("design frequencies", "#000000", Style::Markers { radius: 3.0 }, vec![marks(&specs.upper), marks(&specs.lower)]),
+            Series::many(
+                "design frequencies",
+                "#000000",
+                Style::Markers { radius: 3.0 },
+                vec![marks(&specs.upper), marks(&specs.lower)],
+            ),
         ],
         labels: vec![],
     }
@@ -215,8 +225,10 @@ fn steps(d: &ReportData) -> String {
         x_log: false,
         x_range: (0.0, t_end),
         y_range: (0.0, 1.4),
-        series: vec![Series::many("F T step of each plant", "#1f77b4", Style::Line { width: 0.8, dashed: false }, parts)
-            .with_opacity(0.35)],
+        series: vec![
+            Series::many("F T step of each plant", "#1f77b4", Style::Line { width: 0.8, dashed: false }, parts)
+                .with_opacity(0.35),
+        ],
         labels: vec![],
     }
     .to_svg()
@@ -289,10 +301,16 @@ fn spec_table(a: &Analysis) -> String {
         a.m_bound,
         verdict(a.stability_met)
     );
-    let _ = writeln!(s, "<tr><td>plants with an unstable closed loop</td><td>{}</td><td>0</td>{}</tr>", a.unstable, verdict(a.unstable == 0));
+    let _ = writeln!(
+        s,
+        "<tr><td>plants with an unstable closed loop</td><td>{}</td><td>0</td>{}</tr>",
+        a.unstable,
+        verdict(a.unstable == 0)
+    );
     let rad = |w: Option<f64>| w.map_or("none".into(), |w| format!("{w:.3} rad/s"));
     let _ = writeln!(s, "<tr><td>nominal crossover</td><td>{}</td><td></td><td></td></tr>", rad(a.crossover_rad_s));
-    let _ = writeln!(s, "<tr><td>nominal -3 dB bandwidth</td><td>{}</td><td></td><td></td></tr>", rad(a.bandwidth_rad_s));
+    let _ =
+        writeln!(s, "<tr><td>nominal -3 dB bandwidth</td><td>{}</td><td></td><td></td></tr>", rad(a.bandwidth_rad_s));
     s + "</table>\n"
 }
 

@@ -23,20 +23,7 @@ use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use zip::write::SimpleFileOptions;
 
 use crate::fmu::{ExportError, export_fmus};
-use crate::inputs::{InputError, design};
-
-#[derive(clap::Args, Debug)]
-pub struct Args {
-    /// `paper` (the paper's K and F) or a design JSON file.
-    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
-    design: String,
-    /// Plant file (TOML); its nominal values parameterise the plant. Default: the paper's actuator.
-    #[arg(long, value_name = "FILE.toml")]
-    plant: Option<PathBuf>,
-    /// Output folder, created if missing.
-    #[arg(long, value_name = "DIR", default_value = "out")]
-    out: PathBuf,
-}
+use crate::inputs::ExportArgs;
 
 const SSD_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const SSC_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
@@ -76,12 +63,8 @@ impl Plant {
     }
 }
 
-pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
-    let design = design(&args.design)?;
-    let actuator = match &args.plant {
-        Some(path) => Actuator::from_file(path).map_err(InputError::from)?,
-        None => Actuator::paper(),
-    };
+pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
+    let (design, actuator) = args.load()?;
     for path in export_ssp(&design, &actuator, &args.out)? {
         println!("wrote {}", path.display());
     }
@@ -343,7 +326,7 @@ mod tests {
             assert!(ssd.contains(c), "{c} missing from\n{ssd}");
         }
         let k1 = num(d.controller.num.coeffs()[0]);
-        assert!(ssd.contains(&format!(r#"<ssv:Parameter name="K_num[1]""#)) && ssd.contains(&k1));
+        assert!(ssd.contains(r#"<ssv:Parameter name="K_num[1]""#) && ssd.contains(&k1));
         let nonlinear = system_structure(&d, &Actuator::paper(), Plant::Nonlinear);
         assert!(nonlinear.contains(r#"source="resources/ActuatorNonlinear.fmu""#));
         assert!(nonlinear.contains(r#"<ssv:Parameter name="beta""#));

@@ -17,7 +17,7 @@ use models::error::{DesignError, NonlinearError};
 use models::nonlinear::{NonlinearActuator, NonlinearParams};
 use models::tf::Tf;
 
-use crate::inputs::{InputError, PlantArgs, design};
+use crate::inputs::{InputError, design};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -97,7 +97,7 @@ pub fn run(args: &Args) -> Result<ExitCode, StepError> {
         return Err(flag("t-end", args.t_end, "give an end time >= 0 s and at most 1e7 samples").into());
     }
     let d = design(&args.design)?;
-    let plant = PlantArgs { plant: args.plant.clone(), vary: String::new(), points: 1 }.actuator()?.nominal();
+    let plant = crate::inputs::actuator(args.plant.as_deref())?.nominal();
     let (times, force) = if args.nonlinear {
         nonlinear_loop(&d, &plant, args)?
     } else {

@@ -8,8 +8,13 @@ use crate::fmudoc::escape;
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Style {
-    Line { width: f64, dashed: bool },
-    Markers { radius: f64 },
+    Line {
+        width: f64,
+        dashed: bool,
+    },
+    Markers {
+        radius: f64,
+    },
     /// A closed outline.
     Polygon,
 }
@@ -106,19 +111,40 @@ impl Plot {
             escape(&self.title)
         );
         let (x0, x1, y0, y1) = (LEFT, W - RIGHT, TOP, H - BOTTOM);
-        let _ = writeln!(s, "<rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\" fill=\"white\" stroke=\"#444\"/>", x1 - x0, y1 - y0);
-        let _ = writeln!(s, "<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\" font-weight=\"bold\">{}</text>", (x0 + x1) / 2.0, escape(&self.title));
+        let _ = writeln!(
+            s,
+            "<rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\" fill=\"white\" stroke=\"#444\"/>",
+            x1 - x0,
+            y1 - y0
+        );
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\" font-weight=\"bold\">{}</text>",
+            (x0 + x1) / 2.0,
+            escape(&self.title)
+        );
         self.ticks(&mut s);
         // Ids are global to the page: one per plot, from its title.
         let clip = format!("clip-{:x}", models::fmi2::info::fnv1a_128(self.title.as_bytes()) as u64);
-        let _ = writeln!(s, "<defs><clipPath id=\"{clip}\"><rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\"/></clipPath></defs>", x1 - x0, y1 - y0);
+        let _ = writeln!(
+            s,
+            "<defs><clipPath id=\"{clip}\"><rect x=\"{x0}\" y=\"{y0}\" width=\"{}\" height=\"{}\"/></clipPath></defs>",
+            x1 - x0,
+            y1 - y0
+        );
         let _ = writeln!(s, "<g clip-path=\"url(#{clip})\">");
         for series in &self.series {
             self.draw(&mut s, series);
         }
         for l in &self.labels {
             if self.inside(l.at) {
-                let _ = writeln!(s, "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\">{}</text>", self.x_to_px(l.at.0) + 5.0, self.y_to_px(l.at.1) - 5.0, escape(&l.text));
+                let _ = writeln!(
+                    s,
+                    "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\">{}</text>",
+                    self.x_to_px(l.at.0) + 5.0,
+                    self.y_to_px(l.at.1) - 5.0,
+                    escape(&l.text)
+                );
             }
         }
         s += "</g>\n";
@@ -146,7 +172,13 @@ impl Plot {
             let _ = writeln!(s, "<line x1=\"{x0}\" y1=\"{py:.1}\" x2=\"{x1}\" y2=\"{py:.1}\" stroke=\"#ddd\"/>");
             let _ = writeln!(s, "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{y}</text>", x0 - 6.0, py + 4.0);
         }
-        let _ = writeln!(s, "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>", (x0 + x1) / 2.0, H - 14.0, escape(&self.x_label));
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
+            (x0 + x1) / 2.0,
+            H - 14.0,
+            escape(&self.x_label)
+        );
         let _ = writeln!(
             s,
             "<text x=\"18\" y=\"{}\" text-anchor=\"middle\" transform=\"rotate(-90 18 {})\">{}</text>",
@@ -182,7 +214,11 @@ impl Plot {
                 }
                 Style::Markers { radius } => {
                     for (x, y) in pts {
-                        let _ = writeln!(s, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{radius}\" fill=\"{}\" fill-opacity=\"{}\"/>", series.color, series.opacity);
+                        let _ = writeln!(
+                            s,
+                            "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{radius}\" fill=\"{}\" fill-opacity=\"{}\"/>",
+                            series.color, series.opacity
+                        );
                     }
                 }
             }
@@ -194,7 +230,9 @@ impl Plot {
         for (i, series) in self.series.iter().filter(|s| !s.name.is_empty()).enumerate() {
             let y = TOP + 14.0 + 20.0 * i as f64;
             let swatch = match series.style {
-                Style::Markers { .. } => format!("<circle cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{}\"/>", x + 10.0, y - 4.0, series.color),
+                Style::Markers { .. } => {
+                    format!("<circle cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{}\"/>", x + 10.0, y - 4.0, series.color)
+                }
                 Style::Line { dashed, .. } => format!(
                     "<line x1=\"{x}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{}\" stroke-width=\"2\"{}/>",
                     y - 4.0,
@@ -203,7 +241,12 @@ impl Plot {
                     series.color,
                     if dashed { " stroke-dasharray=\"6 4\"" } else { "" }
                 ),
-                Style::Polygon => format!("<rect x=\"{x}\" y=\"{}\" width=\"20\" height=\"10\" fill=\"{}\" fill-opacity=\"0.3\" stroke=\"{}\"/>", y - 9.0, series.color, series.color),
+                Style::Polygon => format!(
+                    "<rect x=\"{x}\" y=\"{}\" width=\"20\" height=\"10\" fill=\"{}\" fill-opacity=\"0.3\" stroke=\"{}\"/>",
+                    y - 9.0,
+                    series.color,
+                    series.color
+                ),
             };
             let _ = writeln!(s, "{swatch}<text x=\"{}\" y=\"{y}\">{}</text>", x + 26.0, escape(&series.name));
         }

@@ -38,7 +38,14 @@ pub struct Compensator {
 impl Compensator {
     /// `u = sat(K (F r - y))` between `u_min` and `u_max`; `ts = 0` continuous, else the sample
     /// time in seconds. Starts at rest at time `t0`.
-    pub fn new(controller: &Tf, prefilter: &Tf, u_min: f64, u_max: f64, ts: f64, t0: f64) -> Result<Compensator, LtiError> {
+    pub fn new(
+        controller: &Tf,
+        prefilter: &Tf,
+        u_min: f64,
+        u_max: f64,
+        ts: f64,
+        t0: f64,
+    ) -> Result<Compensator, LtiError> {
         controller.check_proper("controller")?;
         prefilter.check_proper("prefilter")?;
         if !(ts.is_finite() && ts >= 0.0) {
@@ -61,7 +68,6 @@ impl Compensator {
         let stepper = Stepper::new(Ss::new(a, b, c, d));
         Ok(Compensator { stepper, nf, u_min, u_max, ts, held: 0.0f64.clamp(u_min, u_max), next_sample: t0 })
     }
-
 
     fn saturate(&self, u: f64) -> f64 {
         u.clamp(self.u_min, self.u_max)

@@ -64,7 +64,11 @@ fn every_file_from_the_default_plant_and_the_design_verifies() {
 fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
     let dir = scratch("infeasible");
     // A wider valve uncertainty (ksp 0.0009..0.0015 m/V) is beyond the paper's PDD2 structure.
-    let text = Actuator::paper().to_toml().replacen("min = 1.1e-3", "min = 9e-4", 1).replacen("max = 1.3e-3", "max = 1.5e-3", 1);
+    let text = Actuator::paper().to_toml().replacen("min = 1.1e-3", "min = 9e-4", 1).replacen(
+        "max = 1.3e-3",
+        "max = 1.5e-3",
+        1,
+    );
     let plant = dir.join("valve.toml");
     std::fs::write(&plant, text).unwrap();
     let out = dir.join("out");
@@ -73,7 +77,10 @@ fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("rad/s"), "the message names no frequency: {stderr}");
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(report.contains("No design meets the specs") && report.contains("rad/s"), "the report does not say what failed");
+    assert!(
+        report.contains("No design meets the specs") && report.contains("rad/s"),
+        "the report does not say what failed"
+    );
     assert!(!out.join("design.json").exists(), "a failing run wrote a design");
     nothing_half_written(&out);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -16,7 +16,7 @@ use fmi_sys::fmi2::{
 };
 
 use super::info::ModelInfo;
-use super::instance::{Instance, Logger, Model, Status};
+use super::instance::{Instance, Logged, Logger, Model, Status};
 
 /// What a cdylib provides: the model for a GUID and resource folder, or why there is none.
 pub type Factory = fn(guid: &str, resources: Option<&std::path::Path>) -> Result<(ModelInfo, Box<dyn Model>), String>;
@@ -46,7 +46,14 @@ impl Logger for HostLogger {
         // SAFETY: every pointer is a valid NUL-terminated string for the duration of the call;
         // the message goes through "%s" so a '%' in it is not read as a format directive.
         unsafe {
-            callback(self.env, self.name.as_ptr(), status as fmi2Status, category.as_ptr(), c"%s".as_ptr(), message.as_ptr())
+            callback(
+                self.env,
+                self.name.as_ptr(),
+                status as fmi2Status,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                message.as_ptr(),
+            )
         };
     }
 }
@@ -66,7 +73,10 @@ unsafe fn text(s: fmi2String) -> Option<String> {
 /// The folder a `file:` URI names (`file:///a/b`, `file:/a/b`, with %-escapes).
 pub fn uri_to_path(uri: &str) -> Option<PathBuf> {
     // `file:///a` and `file://localhost/a` carry an authority; `file:/a` does not.
-    let rest = uri.strip_prefix("file://").map(|r| r.strip_prefix("localhost").unwrap_or(r)).or_else(|| uri.strip_prefix("file:"))?;
+    let rest = uri
+        .strip_prefix("file://")
+        .map(|r| r.strip_prefix("localhost").unwrap_or(r))
+        .or_else(|| uri.strip_prefix("file:"))?;
     let bytes = rest.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
@@ -87,7 +97,7 @@ pub fn uri_to_path(uri: &str) -> Option<PathBuf> {
 ///
 /// # Safety
 /// `c` is null or a pointer returned by [`instantiate`] and not yet freed.
-unsafe fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> Result<(), ()>) -> fmi2Status {
+unsafe fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> Logged<()>) -> fmi2Status {
     if c.is_null() {
         return ERROR;
     }
@@ -95,10 +105,11 @@ unsafe fn with_instance(c: fmi2Component, f: impl FnOnce(&mut Instance) -> Resul
     let instance = unsafe { &mut *(c as *mut Instance) };
     match catch_unwind(AssertUnwindSafe(|| f(instance))) {
         Ok(Ok(())) => OK,
-        Ok(Err(())) => ERROR,
+        Ok(Err(_)) => ERROR,
         Err(_) => {
             instance.set_fatal();
-            let _ = catch_unwind(AssertUnwindSafe(|| instance.fail::<()>("internal error (panic); free this instance")));
+            let _ =
+                catch_unwind(AssertUnwindSafe(|| instance.fail::<()>("internal error (panic); free this instance")));
             FATAL
         }
     }
@@ -132,7 +143,11 @@ pub unsafe fn instantiate(
             name: CString::new(name.clone()).unwrap_or_default(),
         };
         if fmu_type != fmi_sys::fmi2::fmi2Type_fmi2CoSimulation {
-            logger.log(Status::Error, "logStatusError", "fmi2Instantiate: only co-simulation (fmi2CoSimulation) is supported");
+            logger.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: only co-simulation (fmi2CoSimulation) is supported",
+            );
             return std::ptr::null_mut();
         }
         let Some(guid) = guid else {
@@ -167,7 +182,12 @@ pub unsafe fn free_instance(c: fmi2Component) {
 
 /// # Safety
 /// As FMI 2.0 specifies for `fmi2SetDebugLogging`.
-pub unsafe fn set_debug_logging(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_debug_logging(
+    c: fmi2Component,
+    on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
     // SAFETY: `c` per the contract; `categories` holds `n` strings when non-null.
     unsafe {
         with_instance(c, |i| {
@@ -182,7 +202,12 @@ pub unsafe fn set_debug_logging(c: fmi2Component, on: fmi2Boolean, n: usize, cat
 
 /// # Safety
 /// `c` per FMI 2.0.
-pub unsafe fn setup_experiment(c: fmi2Component, stop_defined: fmi2Boolean, start: fmi2Real, stop: fmi2Real) -> fmi2Status {
+pub unsafe fn setup_experiment(
+    c: fmi2Component,
+    stop_defined: fmi2Boolean,
+    start: fmi2Real,
+    stop: fmi2Real,
+) -> fmi2Status {
     // SAFETY: `c` per the contract.
     unsafe { with_instance(c, |i| i.setup_experiment(start, (stop_defined != 0).then_some(stop))) }
 }
@@ -191,7 +216,7 @@ pub unsafe fn setup_experiment(c: fmi2Component, stop_defined: fmi2Boolean, star
 ///
 /// # Safety
 /// `c` per FMI 2.0.
-pub unsafe fn simple(c: fmi2Component, f: fn(&mut Instance) -> Result<(), ()>) -> fmi2Status {
+pub unsafe fn simple(c: fmi2Component, f: fn(&mut Instance) -> Logged<()>) -> fmi2Status {
     // SAFETY: `c` per the contract.
     unsafe { with_instance(c, f) }
 }
@@ -215,7 +240,12 @@ pub unsafe fn get_real(c: fmi2Component, vr: *const fmi2ValueReference, n: usize
 
 /// # Safety
 /// `vr` and `value` hold `n` elements when non-null.
-pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Real) -> fmi2Status {
+pub unsafe fn set_real(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
     // SAFETY: as documented above.
     unsafe {
         with_instance(c, |i| {
@@ -235,7 +265,12 @@ pub unsafe fn set_real(c: fmi2Component, vr: *const fmi2ValueReference, n: usize
 ///
 /// # Safety
 /// `c` per FMI 2.0.
-pub unsafe fn no_variables_of_type(c: fmi2Component, n: usize, function: &'static str, call: super::instance::Call) -> fmi2Status {
+pub unsafe fn no_variables_of_type(
+    c: fmi2Component,
+    n: usize,
+    function: &'static str,
+    call: super::instance::Call,
+) -> fmi2Status {
     // SAFETY: `c` per the contract.
     unsafe {
         with_instance(c, |i| {
@@ -271,7 +306,9 @@ pub unsafe fn cancel_step(c: fmi2Component) -> fmi2Status {
 /// `c` per FMI 2.0.
 pub unsafe fn unsupported(c: fmi2Component, function: &'static str) -> fmi2Status {
     // SAFETY: `c` per the contract.
-    unsafe { with_instance(c, |i| i.fail(&format!("{function}: not supported by this FMU (see its capability flags)"))) }
+    unsafe {
+        with_instance(c, |i| i.fail(&format!("{function}: not supported by this FMU (see its capability flags)")))
+    }
 }
 
 /// `fmi2GetStatus` and friends. The only answers: the last successful time (`fmi2GetRealStatus`)
@@ -279,7 +316,12 @@ pub unsafe fn unsupported(c: fmi2Component, function: &'static str) -> fmi2Statu
 ///
 /// # Safety
 /// `value` is null or points to writable memory of the kind's type.
-pub unsafe fn get_status(c: fmi2Component, kind: fmi2StatusKind, real: *mut fmi2Real, boolean: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_status(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    real: *mut fmi2Real,
+    boolean: *mut fmi2Boolean,
+) -> fmi2Status {
     let mut answered = false;
     // SAFETY: `c` per the contract, the out pointers checked for null.
     let status = unsafe {
@@ -375,7 +417,12 @@ pub unsafe fn serialize(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2B
 
 /// # Safety
 /// `bytes` is null or holds `size` readable bytes; `state` is null or writable.
-pub unsafe fn deserialize(c: fmi2Component, bytes: *const fmi2Byte, size: usize, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn deserialize(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
     // SAFETY: `c` per the contract, pointers checked for null.
     unsafe {
         with_instance(c, |i| {
@@ -413,8 +460,13 @@ macro_rules! export_fmi2 {
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2Instantiate(
-                name: fmi2String, kind: fmi2Type, guid: fmi2String, resources: fmi2String,
-                functions: *const fmi2CallbackFunctions, _visible: fmi2Boolean, logging: fmi2Boolean,
+                name: fmi2String,
+                kind: fmi2Type,
+                guid: fmi2String,
+                resources: fmi2String,
+                functions: *const fmi2CallbackFunctions,
+                _visible: fmi2Boolean,
+                logging: fmi2Boolean,
             ) -> fmi2Component {
                 unsafe { a::instantiate($factory, name, kind, guid, resources, functions, logging) }
             }
@@ -423,11 +475,23 @@ macro_rules! export_fmi2 {
                 unsafe { a::free_instance(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetDebugLogging(
+                c: fmi2Component,
+                on: fmi2Boolean,
+                n: usize,
+                cats: *const fmi2String,
+            ) -> fmi2Status {
                 unsafe { a::set_debug_logging(c, on, n, cats) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, _tol_defined: fmi2Boolean, _tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetupExperiment(
+                c: fmi2Component,
+                _tol_defined: fmi2Boolean,
+                _tol: fmi2Real,
+                start: fmi2Real,
+                stop_defined: fmi2Boolean,
+                stop: fmi2Real,
+            ) -> fmi2Status {
                 unsafe { a::setup_experiment(c, stop_defined, start, stop) }
             }
             #[unsafe(no_mangle)]
@@ -447,35 +511,75 @@ macro_rules! export_fmi2 {
                 unsafe { a::simple(c, Instance::reset) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
                 unsafe { a::get_real(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetReal(
+                c: fmi2Component,
+                vr: *const fmi2ValueReference,
+                n: usize,
+                v: *const fmi2Real,
+            ) -> fmi2Status {
                 unsafe { a::set_real(c, vr, n, v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *mut fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetInteger(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *mut fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { a::no_variables_of_type(c, n, "fmi2GetInteger", Call::GetValues) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *mut fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetBoolean(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *mut fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { a::no_variables_of_type(c, n, "fmi2GetBoolean", Call::GetValues) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *mut fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetString(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *mut fmi2String,
+            ) -> fmi2Status {
                 unsafe { a::no_variables_of_type(c, n, "fmi2GetString", Call::GetValues) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *const fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetInteger(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *const fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { a::no_variables_of_type(c, n, "fmi2SetInteger", Call::SetValues) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *const fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetBoolean(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *const fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { a::no_variables_of_type(c, n, "fmi2SetBoolean", Call::SetValues) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, _vr: *const fmi2ValueReference, n: usize, _v: *const fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetString(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                n: usize,
+                _v: *const fmi2String,
+            ) -> fmi2Status {
                 unsafe { a::no_variables_of_type(c, n, "fmi2SetString", Call::SetValues) }
             }
             #[unsafe(no_mangle)]
@@ -491,31 +595,70 @@ macro_rules! export_fmi2 {
                 unsafe { a::free_fmu_state(c, s) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                size: *mut usize,
+            ) -> fmi2Status {
                 unsafe { a::serialized_size(c, s, size) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, b: *mut fmi2Byte, size: usize) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SerializeFMUstate(
+                c: fmi2Component,
+                s: fmi2FMUstate,
+                b: *mut fmi2Byte,
+                size: usize,
+            ) -> fmi2Status {
                 unsafe { a::serialize(c, s, b, size) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, b: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
+                c: fmi2Component,
+                b: *const fmi2Byte,
+                size: usize,
+                s: *mut fmi2FMUstate,
+            ) -> fmi2Status {
                 unsafe { a::deserialize(c, b, size, s) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dz: *const fmi2Real, _du: *mut fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
+                c: fmi2Component,
+                _u: *const fmi2ValueReference,
+                _nu: usize,
+                _z: *const fmi2ValueReference,
+                _nz: usize,
+                _dz: *const fmi2Real,
+                _du: *mut fmi2Real,
+            ) -> fmi2Status {
                 unsafe { a::unsupported(c, "fmi2GetDirectionalDerivative") }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _o: *const fmi2Integer,
+                _v: *const fmi2Real,
+            ) -> fmi2Status {
                 unsafe { a::unsupported(c, "fmi2SetRealInputDerivatives") }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _o: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
+                c: fmi2Component,
+                _vr: *const fmi2ValueReference,
+                _n: usize,
+                _o: *const fmi2Integer,
+                _v: *mut fmi2Real,
+            ) -> fmi2Status {
                 unsafe { a::unsupported(c, "fmi2GetRealOutputDerivatives") }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2DoStep(
+                c: fmi2Component,
+                t: fmi2Real,
+                h: fmi2Real,
+                _no_set_prior: fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { a::do_step(c, t, h) }
             }
             #[unsafe(no_mangle)]
@@ -523,23 +666,43 @@ macro_rules! export_fmi2 {
                 unsafe { a::cancel_step(c) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2Status) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                _v: *mut fmi2Status,
+            ) -> fmi2Status {
                 unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetRealStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Real,
+            ) -> fmi2Status {
                 unsafe { a::get_status(c, k, v, std::ptr::null_mut()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2Integer) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetIntegerStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                _v: *mut fmi2Integer,
+            ) -> fmi2Status {
                 unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetBooleanStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                v: *mut fmi2Boolean,
+            ) -> fmi2Status {
                 unsafe { a::get_status(c, k, std::ptr::null_mut(), v) }
             }
             #[unsafe(no_mangle)]
-            pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, _v: *mut fmi2String) -> fmi2Status {
+            pub unsafe extern "C" fn fmi2GetStringStatus(
+                c: fmi2Component,
+                k: fmi2StatusKind,
+                _v: *mut fmi2String,
+            ) -> fmi2Status {
                 unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
             }
         }
@@ -552,7 +715,8 @@ mod tests {
 
     #[test]
     fn resource_uris_in_the_forms_tools_send() {
-        for uri in ["file:///tmp/a%20b/resources", "file:/tmp/a%20b/resources", "file://localhost/tmp/a%20b/resources"] {
+        for uri in ["file:///tmp/a%20b/resources", "file:/tmp/a%20b/resources", "file://localhost/tmp/a%20b/resources"]
+        {
             assert_eq!(uri_to_path(uri), Some(PathBuf::from("/tmp/a b/resources")), "{uri}");
         }
         assert_eq!(uri_to_path("http://x/y"), None);

@@ -80,7 +80,12 @@ pub struct Variable {
 
 impl Variable {
     /// A fixed parameter with a start value (`initial = exact`).
-    pub fn parameter(name: impl Into<String>, unit: Option<&'static str>, start: f64, description: impl Into<String>) -> Self {
+    pub fn parameter(
+        name: impl Into<String>,
+        unit: Option<&'static str>,
+        start: f64,
+        description: impl Into<String>,
+    ) -> Self {
         Variable {
             name: name.into(),
             description: description.into(),
@@ -211,11 +216,25 @@ impl ModelInfo {
     /// attribute (start values included), written in the usual 8-4-4-4-12 form. The same content
     /// always gives the same GUID; any change to what the XML declares changes it.
     pub fn guid(&self) -> String {
-        let mut text = format!("{}|{}|{}|{}|", self.model_identifier, self.model_name, env!("CARGO_PKG_VERSION"), self.description);
+        let mut text = format!(
+            "{}|{}|{}|{}|",
+            self.model_identifier,
+            self.model_name,
+            env!("CARGO_PKG_VERSION"),
+            self.description
+        );
         for v in &self.variables {
             text += &format!(
                 "{}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?};",
-                v.name, v.description, v.causality, v.variability, v.initial, v.unit, v.start.map(f64::to_bits), v.min, v.max
+                v.name,
+                v.description,
+                v.causality,
+                v.variability,
+                v.initial,
+                v.unit,
+                v.start.map(f64::to_bits),
+                v.min,
+                v.max
             );
         }
         for d in self.outputs.iter().chain(&self.initial_unknowns) {

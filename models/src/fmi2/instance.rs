@@ -66,7 +66,9 @@ impl Call {
             Call::ExitInitializationMode => s == InitializationMode,
             Call::Terminate => matches!(s, StepComplete | StepFailed),
             Call::GetValues => !matches!(s, Instantiated | Fatal),
-            Call::SetValues | Call::SetInputDerivatives => matches!(s, Instantiated | InitializationMode | StepComplete),
+            Call::SetValues | Call::SetInputDerivatives => {
+                matches!(s, Instantiated | InitializationMode | StepComplete)
+            }
             Call::DoStep => s == StepComplete,
             Call::CancelStep => false,
             Call::GetStatus => matches!(s, StepComplete | StepFailed | Terminated),
@@ -128,12 +130,23 @@ pub struct Instance {
     next_snapshot: u64,
 }
 
-/// `Err` carries nothing: the message has been logged already.
-pub type Logged<T> = Result<T, ()>;
+/// The error of an instance call: its message has been logged already, through the host's
+/// logger, so nothing more is carried.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Reported;
+
+/// The result of an instance call.
+pub type Logged<T> = Result<T, Reported>;
 
 impl Instance {
     /// A new instance in state `Instantiated`, its variables at their start values.
-    pub fn new(name: &str, info: ModelInfo, model: Box<dyn Model>, logger: Box<dyn Logger>, logging_on: bool) -> Instance {
+    pub fn new(
+        name: &str,
+        info: ModelInfo,
+        model: Box<dyn Model>,
+        logger: Box<dyn Logger>,
+        logging_on: bool,
+    ) -> Instance {
         let values = start_values(&info);
         let instance = Instance {
             name: name.to_string(),
@@ -185,10 +198,10 @@ impl Instance {
         }
     }
 
-    /// Logs an error and returns `Err(())`.
+    /// Logs an error and returns `Err(Reported)`.
     pub fn fail<T>(&self, message: &str) -> Logged<T> {
         self.log(Category::Error, message);
-        Err(())
+        Err(Reported)
     }
 
     /// Checks that `call` (named `function` in the message) is allowed now.
@@ -213,7 +226,8 @@ impl Instance {
                 Some(i) => chosen[i] = true,
                 None => {
                     let known = super::info::LOG_CATEGORIES.map(|(n, _)| n).join(", ");
-                    return self.fail(&format!("fmi2SetDebugLogging: unknown log category `{c}`; the categories are {known}"));
+                    return self
+                        .fail(&format!("fmi2SetDebugLogging: unknown log category `{c}`; the categories are {known}"));
                 }
             }
         }
@@ -225,7 +239,9 @@ impl Instance {
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Logged<()> {
         self.check(Call::SetupExperiment, "fmi2SetupExperiment")?;
         if !start.is_finite() || stop.is_some_and(|s| !s.is_finite() || s < start) {
-            return self.fail(&format!("fmi2SetupExperiment: startTime {start} and stopTime {stop:?} must be finite with stop >= start"));
+            return self.fail(&format!(
+                "fmi2SetupExperiment: startTime {start} and stopTime {stop:?} must be finite with stop >= start"
+            ));
         }
         self.time = start;
         self.stop_time = stop;
@@ -272,10 +288,11 @@ impl Instance {
     /// Values of `vrs`, outputs brought up to date with the inputs first.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Logged<()> {
         self.check(Call::GetValues, "fmi2GetReal")?;
-        if self.state == State::InitializationMode && self.outputs_stale {
-            if let Err(e) = self.model.initialize(&self.values, self.time) {
-                return self.fail(&format!("fmi2GetReal: {e}"));
-            }
+        if self.state == State::InitializationMode
+            && self.outputs_stale
+            && let Err(e) = self.model.initialize(&self.values, self.time)
+        {
+            return self.fail(&format!("fmi2GetReal: {e}"));
         }
         if self.outputs_stale && self.state != State::Error {
             self.model.update_outputs(&mut self.values);
@@ -313,9 +330,9 @@ impl Instance {
             (Causality::Input, _, _) => None,
             (Causality::Parameter, Variability::Fixed, State::Instantiated | State::InitializationMode) => None,
             (Causality::Parameter, Variability::Tunable, _) => None,
-            (Causality::Parameter, Variability::Fixed, s) => {
-                Some(format!("`{name}` is a fixed parameter; set it before fmi2ExitInitializationMode, not in state {s:?}"))
-            }
+            (Causality::Parameter, Variability::Fixed, s) => Some(format!(
+                "`{name}` is a fixed parameter; set it before fmi2ExitInitializationMode, not in state {s:?}"
+            )),
             (c, _, _) => Some(format!("`{name}` has causality {}; only inputs and parameters can be set", c.as_str())),
         };
         if let Some(reason) = refused {
@@ -370,7 +387,8 @@ impl Instance {
         self.check(Call::FmuState, "fmi2GetFMUstate")?;
         let handle = self.next_snapshot;
         self.next_snapshot += 1;
-        let snapshot = Snapshot { time: self.time, state: self.state, values: self.values.clone(), model: self.model.state() };
+        let snapshot =
+            Snapshot { time: self.time, state: self.state, values: self.values.clone(), model: self.model.state() };
         self.snapshots.insert(handle, snapshot);
         self.log(Category::Events, &format!("saved FMU state {handle} at t = {}", self.time));
         Ok(handle)
@@ -379,7 +397,8 @@ impl Instance {
     /// Overwrites a saved state with the present one (`fmi2GetFMUstate` on an existing handle).
     pub fn update_fmu_state(&mut self, handle: u64) -> Logged<()> {
         self.check(Call::FmuState, "fmi2GetFMUstate")?;
-        let snapshot = Snapshot { time: self.time, state: self.state, values: self.values.clone(), model: self.model.state() };
+        let snapshot =
+            Snapshot { time: self.time, state: self.state, values: self.values.clone(), model: self.model.state() };
         match self.snapshots.get_mut(&handle) {
             Some(slot) => {
                 *slot = snapshot;
@@ -529,7 +548,13 @@ mod tests {
 
     fn linear() -> (Instance, Recorder) {
         let log = Recorder::default();
-        let i = Instance::new("p", info(&Actuator::paper()), Box::new(ActuatorLinear::default()), Box::new(log.clone()), false);
+        let i = Instance::new(
+            "p",
+            info(&Actuator::paper()),
+            Box::new(ActuatorLinear::default()),
+            Box::new(log.clone()),
+            false,
+        );
         (i, log)
     }
 

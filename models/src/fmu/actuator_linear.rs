@@ -17,7 +17,12 @@ const FIRST_PARAM: usize = 3;
 pub fn info(actuator: &Actuator) -> ModelInfo {
     let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
     let mut variables = vec![
-        Variable::input("V", "V", 0.01, "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)"),
+        Variable::input(
+            "V",
+            "V",
+            0.01,
+            "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)",
+        ),
         Variable::output("F", "N", "contact force"),
         Variable::output("x", "m", "piston displacement, F/ke"),
     ];

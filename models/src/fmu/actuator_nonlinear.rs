@@ -45,7 +45,12 @@ fn extras_of(p: &NonlinearParams) -> [f64; 10] {
 pub fn info(actuator: &Actuator) -> ModelInfo {
     let defaults = NonlinearParams::from_linear(&actuator.nominal());
     let mut variables = vec![
-        Variable::input("V", "V", 0.01, "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)"),
+        Variable::input(
+            "V",
+            "V",
+            0.01,
+            "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)",
+        ),
         Variable::output("F", "N", "contact force minus the operating-point preload F0"),
         Variable::output("x", "m", "piston position from the environment contact point"),
         Variable::output("xsp", "m", "valve spool position"),

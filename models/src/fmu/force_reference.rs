@@ -38,7 +38,12 @@ pub fn info() -> ModelInfo {
         variables.push(Variable::parameter(format!("steps_time[{i}]"), Some("s"), 0.0, format!("time of step {i}")));
     }
     for i in 1..=MULTI_STEPS {
-        variables.push(Variable::parameter(format!("steps_height[{i}]"), Some("N"), 0.0, format!("height of step {i}")));
+        variables.push(Variable::parameter(
+            format!("steps_height[{i}]"),
+            Some("N"),
+            0.0,
+            format!("height of step {i}"),
+        ));
     }
     ModelInfo {
         model_name: "ForceReference",

@@ -32,12 +32,18 @@ fn coefficient_arrays(d: &Design) -> [Vec<f64>; 4] {
 /// The model description for a design.
 pub fn info(design: &Design) -> ModelInfo {
     let mut variables = vec![
-        Variable::input("r", "N", 1000.0, "force reference (the start value makes a plain run show the open-loop control effort)"),
+        Variable::input(
+            "r",
+            "N",
+            1000.0,
+            "force reference (the start value makes a plain run show the open-loop control effort)",
+        ),
         Variable::input("y", "N", 0.0, "measured force"),
         Variable::output("u", "V", "valve voltage, K (F r - y) saturated to [u_min, u_max]"),
         Variable::parameter("u_min", Some("V"), -10.0, "lower output limit"),
         Variable::parameter("u_max", Some("V"), 10.0, "upper output limit"),
-        Variable::parameter("Ts", Some("s"), 0.0, "sample time; 0 runs the compensator in continuous time").with_min(0.0),
+        Variable::parameter("Ts", Some("s"), 0.0, "sample time; 0 runs the compensator in continuous time")
+            .with_min(0.0),
     ];
     for (name, coeffs) in ARRAYS.iter().zip(coefficient_arrays(design)) {
         let n = coeffs.len();
