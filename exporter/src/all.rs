@@ -13,7 +13,7 @@ use models::actuator::Actuator;
 use models::design::Design;
 use models::qft::{Options, design};
 
-use crate::fmu::{ExportError, export_fmus};
+use crate::fmu::{ExportError, export_fmus, write_error};
 use crate::inputs::ExportArgs;
 use crate::report::{ReportData, report_html};
 
@@ -110,19 +110,44 @@ fn build(actuator: &Actuator, dir: &Path) -> Result<bool, ExportError> {
     Ok(true)
 }
 
-/// Moves every entry of `staging` into `out`, replacing what was there.
+/// Everything `qft all` writes, so a run replaces exactly what an earlier run left.
+const OUTPUTS: [&str; 10] = [
+    "design.json",
+    "ActuatorLinear.fmu",
+    "ActuatorNonlinear.fmu",
+    "QftController.fmu",
+    "ForceReference.fmu",
+    "ClosedLoop.ssp",
+    "ClosedLoopNonlinear.ssp",
+    "HydraulicQft",
+    "report.html",
+    "index.md",
+];
+
+/// Moves the new files from `staging` into `out`. The previous run's outputs are first set aside
+/// (so a failed run does not leave an earlier design beside its report) and put back if a move
+/// fails, then removed.
 fn publish(staging: &Path, out: &Path) -> Result<(), ExportError> {
-    let entries = std::fs::read_dir(staging)
-        .map_err(|e| ExportError::Write { path: staging.display().to_string(), message: e.to_string() })?;
-    for entry in entries.flatten() {
-        let target = out.join(entry.file_name());
-        if target.is_dir() {
-            let _ = std::fs::remove_dir_all(&target);
-        }
-        std::fs::rename(entry.path(), &target)
-            .map_err(|e| ExportError::Write { path: target.display().to_string(), message: e.to_string() })?;
+    let old = out.join(format!(".qft-old-{}", std::process::id()));
+    std::fs::create_dir_all(&old).map_err(write_error(&old))?;
+    let set_aside: Vec<&str> = OUTPUTS.iter().copied().filter(|name| out.join(name).exists()).collect();
+    for name in &set_aside {
+        std::fs::rename(out.join(name), old.join(name)).map_err(write_error(&out.join(name)))?;
     }
-    Ok(())
+    let moved = std::fs::read_dir(staging).map_err(write_error(staging)).and_then(|entries| {
+        entries.flatten().try_for_each(|entry| {
+            let target = out.join(entry.file_name());
+            std::fs::rename(entry.path(), &target).map_err(write_error(&target))
+        })
+    });
+    if moved.is_err() {
+        for name in &set_aside {
+            let _ = std::fs::remove_dir_all(out.join(name)).or_else(|_| std::fs::remove_file(out.join(name)));
+            let _ = std::fs::rename(old.join(name), out.join(name));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&old);
+    moved
 }
 
 fn index_md() -> String {

@@ -22,11 +22,11 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> Result<ExitCode, InputError> {
-    if args.dense < 2 {
+    if !(2..=1_000_000).contains(&args.dense) {
         return Err(InputError::Flag {
             flag: "dense",
             value: args.dense.to_string(),
-            allowed: "give at least 2 frequencies",
+            allowed: "give 2 to 1000000 frequencies",
         });
     }
     let design = design(&args.design)?;

@@ -72,12 +72,17 @@ pub fn run(args: &Args) -> Result<ExitCode, InputError> {
             return Ok(ExitCode::from(1));
         }
     };
-    std::fs::write(&args.out, outcome.design.to_json() + "\n").map_err(|e| {
-        InputError::Design(models::error::DesignError::Io {
-            path: args.out.display().to_string(),
-            message: e.to_string(),
-        })
-    })?;
+    // A temporary file renamed into place: an interrupted run never leaves half a design.
+    let tmp = args.out.with_extension("json.tmp");
+    std::fs::write(&tmp, outcome.design.to_json() + "\n").and_then(|()| std::fs::rename(&tmp, &args.out)).map_err(
+        |e| {
+            let _ = std::fs::remove_file(&tmp);
+            InputError::Design(models::error::DesignError::Io {
+                path: args.out.display().to_string(),
+                message: e.to_string(),
+            })
+        },
+    )?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary_json(&outcome, &args.out)).expect("summary serialises"));
     } else {

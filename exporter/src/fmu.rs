@@ -27,7 +27,8 @@ pub enum ExportError {
     Binaries(String),
 }
 
-fn write_error(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
+/// Maps an I/O error on `path` to [`ExportError::Write`], naming the path.
+pub(crate) fn write_error(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
     move |e| ExportError::Write { path: path.display().to_string(), message: e.to_string() }
 }
 

@@ -21,6 +21,9 @@ use crate::error::LtiError;
 use crate::ss::{Ss, Stepper};
 use crate::tf::Tf;
 
+/// The most samples one communication step may hold in sampled mode.
+pub const MAX_SAMPLES_PER_STEP: f64 = 1e6;
+
 /// Prefilter and controller running together.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Compensator {
@@ -86,10 +89,21 @@ impl Compensator {
         self.saturate(self.stepper.output(&[r, y]))
     }
 
-    /// Advances from `t` to `t + h` with `r` and `y` held.
+    /// Advances from `t` to `t + h` with `r` and `y` held. In sampled mode a step may hold at
+    /// most [`MAX_SAMPLES_PER_STEP`] samples: a sample time far below the step is refused, not
+    /// ground through (or looped on forever where `next_sample + ts` rounds to `next_sample`).
     pub fn step(&mut self, r: f64, y: f64, t: f64, h: f64) -> Result<(), LtiError> {
         if self.ts == 0.0 {
             return self.advance(r, y, h);
+        }
+        let due = (t + h - self.next_sample) / self.ts;
+        if !(due <= MAX_SAMPLES_PER_STEP) || self.next_sample + self.ts == self.next_sample {
+            return Err(LtiError::BadTimeStep {
+                what: format!(
+                    "sample time Ts for a communication step of {h} s (at most {MAX_SAMPLES_PER_STEP} samples a step)"
+                ),
+                value: self.ts,
+            });
         }
         while self.sample_due(t + h) && self.next_sample < t + h - 1e-9 * self.ts {
             self.held = self.output(r, y, self.next_sample);
@@ -186,6 +200,14 @@ mod tests {
         }
         // Samples at 0 (u = 0, state -> 0.1) and 0.1 (u = 0.1, state -> 0.2).
         assert_eq!(outputs, vec![0.0, 0.0, 0.0, 0.0, 0.1, 0.1, 0.1, 0.1]);
+    }
+
+    #[test]
+    fn a_sample_time_far_below_the_step_is_refused_not_looped_on() {
+        for ts in [1e-12, 1e-17] {
+            let mut c = integrator(100.0, ts);
+            assert!(matches!(c.step(1.0, 0.0, 1.0, 1e-3), Err(LtiError::BadTimeStep { .. })), "Ts = {ts}");
+        }
     }
 
     #[test]

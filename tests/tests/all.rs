@@ -72,6 +72,10 @@ fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
     let plant = dir.join("valve.toml");
     std::fs::write(&plant, text).unwrap();
     let out = dir.join("out");
+    // What an earlier, successful run left must not stay beside the failing run's report.
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("design.json"), "{}").unwrap();
+    std::fs::write(out.join("notes.txt"), "the user's own file").unwrap();
     let o = qft(&["all", "--plant", plant.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
@@ -81,7 +85,8 @@ fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
         report.contains("No design meets the specs") && report.contains("rad/s"),
         "the report does not say what failed"
     );
-    assert!(!out.join("design.json").exists(), "a failing run wrote a design");
+    assert!(!out.join("design.json").exists(), "a failing run left a design beside its report");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "the user's own file");
     nothing_half_written(&out);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -318,6 +318,7 @@ pub unsafe fn unsupported(c: fmi2Component, function: &'static str) -> fmi2Statu
 /// `value` is null or points to writable memory of the kind's type.
 pub unsafe fn get_status(
     c: fmi2Component,
+    function: &str,
     kind: fmi2StatusKind,
     real: *mut fmi2Real,
     boolean: *mut fmi2Boolean,
@@ -326,7 +327,7 @@ pub unsafe fn get_status(
     // SAFETY: `c` per the contract, the out pointers checked for null.
     let status = unsafe {
         with_instance(c, |i| {
-            let t = i.last_successful_time()?;
+            let t = i.last_successful_time(function)?;
             if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2LastSuccessfulTime && !real.is_null() {
                 *real = t;
                 answered = true;
@@ -671,7 +672,7 @@ macro_rules! export_fmi2 {
                 k: fmi2StatusKind,
                 _v: *mut fmi2Status,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
+                unsafe { a::get_status(c, "fmi2GetStatus", k, std::ptr::null_mut(), std::ptr::null_mut()) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealStatus(
@@ -679,7 +680,7 @@ macro_rules! export_fmi2 {
                 k: fmi2StatusKind,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, k, v, std::ptr::null_mut()) }
+                unsafe { a::get_status(c, "fmi2GetRealStatus", k, v, std::ptr::null_mut()) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetIntegerStatus(
@@ -687,7 +688,7 @@ macro_rules! export_fmi2 {
                 k: fmi2StatusKind,
                 _v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
+                unsafe { a::get_status(c, "fmi2GetIntegerStatus", k, std::ptr::null_mut(), std::ptr::null_mut()) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -695,7 +696,7 @@ macro_rules! export_fmi2 {
                 k: fmi2StatusKind,
                 v: *mut fmi2Boolean,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, k, std::ptr::null_mut(), v) }
+                unsafe { a::get_status(c, "fmi2GetBooleanStatus", k, std::ptr::null_mut(), v) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStringStatus(
@@ -703,7 +704,7 @@ macro_rules! export_fmi2 {
                 k: fmi2StatusKind,
                 _v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, k, std::ptr::null_mut(), std::ptr::null_mut()) }
+                unsafe { a::get_status(c, "fmi2GetStringStatus", k, std::ptr::null_mut(), std::ptr::null_mut()) }
             }
         }
     };

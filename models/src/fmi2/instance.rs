@@ -10,8 +10,9 @@ use super::info::{Causality, ModelInfo, Variability};
 ///
 /// All variables are Reals stored by the instance in `values`, indexed by value reference.
 pub trait Model: Send {
-    /// Checks the parameters in `values` and builds the model from them, from rest. Called on
-    /// entering initialization, on leaving it, and on reset. The message of an error names the
+    /// Checks the parameters in `values` and builds the model from them, from rest. Called when
+    /// initialization mode is left, when an output is read during it, and when a saved state is
+    /// restored. The message of an error names the
     /// parameter and what is allowed. `t` is the instance's time.
     fn initialize(&mut self, values: &[f64], t: f64) -> Result<(), String>;
     /// Writes the outputs that follow from the state and the inputs as last set.
@@ -279,6 +280,7 @@ impl Instance {
     pub fn reset(&mut self) -> Logged<()> {
         self.check(Call::Reset, "fmi2Reset")?;
         self.values = start_values(&self.info);
+        (self.time, self.stop_time) = (0.0, None);
         self.state = State::Instantiated;
         self.outputs_stale = true;
         self.log(Category::Events, "reset");
@@ -363,7 +365,8 @@ impl Instance {
         if let Some(stop) = self.stop_time.filter(|&stop| t + h > stop + tolerance) {
             return self.fail(&format!("fmi2DoStep: the step to t = {} passes stopTime = {stop}", t + h));
         }
-        match self.model.do_step(&mut self.values, self.time, h) {
+        let result = self.model.do_step(&mut self.values, self.time, h).and_then(|()| self.check_outputs());
+        match result {
             Ok(()) => {
                 self.time = t + h;
                 self.outputs_stale = false;
@@ -376,9 +379,24 @@ impl Instance {
         }
     }
 
+    /// Every output finite after a step: an unstable model set up by the host (a controller
+    /// denominator with a right-half-plane root, a huge step) is an error, not a NaN passed on.
+    fn check_outputs(&self) -> Result<(), String> {
+        for d in &self.info.outputs {
+            let v = self.values[d.vr as usize];
+            if !v.is_finite() {
+                return Err(format!(
+                    "output `{}` became {v}; the model diverged",
+                    self.info.variables[d.vr as usize].name
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// `fmi2GetStatus` kinds answered: the last successful time and whether the slave terminated.
-    pub fn last_successful_time(&self) -> Logged<f64> {
-        self.check(Call::GetStatus, "fmi2GetRealStatus")?;
+    pub fn last_successful_time(&self, function: &str) -> Logged<f64> {
+        self.check(Call::GetStatus, function)?;
         Ok(self.time)
     }
 
@@ -692,6 +710,7 @@ mod tests {
         i.do_step(0.0, 0.1).unwrap();
         i.reset().unwrap();
         assert_eq!(i.state(), State::Instantiated);
+        assert_eq!(i.time(), 0.0);
         i.enter_initialization_mode().unwrap();
         let mut v = [0.0; 2];
         i.get_real(&[0, 1], &mut v).unwrap();
