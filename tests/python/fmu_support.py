@@ -19,6 +19,8 @@ REPO = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 TIMEOUT = 900  # seconds for one run of the program (export may build the cdylibs)
 FMU_NAMES = ("ActuatorLinear", "ActuatorNonlinear", "QftController")
+# Every FMU `qft export fmu` writes: the three above and the reference source of the SSP systems.
+ALL_FMU_NAMES = FMU_NAMES + ("ForceReference",)
 PLANTS = ("ActuatorLinear", "ActuatorNonlinear")
 
 # The paper's actuator (DESIGN.md, Table 1): nominal value and SI unit of each parameter.
@@ -76,12 +78,12 @@ def exported(tmp_path_factory):
         if p.returncode != 0:
             _cache["fmus"] = f"`qft export fmu --out {out}` exited {p.returncode}:\n{p.stderr}{p.stdout}"
         else:
-            missing = [n for n in FMU_NAMES if not (out / f"{n}.fmu").is_file()]
+            missing = [n for n in ALL_FMU_NAMES if not (out / f"{n}.fmu").is_file()]
             if missing:
                 listing = sorted(x.name for x in out.iterdir())
                 _cache["fmus"] = f"`qft export fmu --out {out}` wrote no {missing}; the folder holds {listing}"
             else:
-                _cache["fmus"] = {n: out / f"{n}.fmu" for n in FMU_NAMES}
+                _cache["fmus"] = {n: out / f"{n}.fmu" for n in ALL_FMU_NAMES}
     if isinstance(_cache["fmus"], str):
         pytest.fail(_cache["fmus"], pytrace=False)
     return _cache["fmus"]

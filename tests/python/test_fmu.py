@@ -20,7 +20,7 @@ def fmus(tmp_path_factory):
     return fs.exported(tmp_path_factory)
 
 
-@pytest.fixture(params=fs.FMU_NAMES)
+@pytest.fixture(params=fs.ALL_FMU_NAMES)
 def name(request):
     return request.param
 
@@ -251,6 +251,19 @@ def test_simulate_controller_default_experiment(fmus):
     fs.report("QftController default run: max |u - scipy K F r| before saturation V", f"{err:.3e}")
     assert err <= 1e-6 * u_max
     assert np.all(u <= u_max) and u[-1] == u_max, f"u must be held at u_max = {u_max} V, ends at {u[-1]}"
+
+
+def test_simulate_force_reference_default_experiment(fmus):
+    fmpy = fs.require("fmpy")
+    r = fmpy.simulate_fmu(str(fmus["ForceReference"]))
+    assert np.all(r["r"] == 1000.0), "the default reference is a 1000 N step at t = 0"
+    ramp = fmpy.simulate_fmu(
+        str(fmus["ForceReference"]),
+        start_values={"step_height": 0.0, "ramp_slope": 100.0, "ramp_start": 1.0, "ramp_end": 2.0},
+    )
+    t, v = ramp["time"], ramp["r"]
+    expected = 100.0 * np.clip(t - 1.0, 0.0, 1.0)
+    assert np.max(np.abs(v - expected)) < 1e-9, "a 100 N/s ramp from 1 s to 2 s"
 
 
 def test_linear_plant_parameters_set_by_the_importer(fmus):
