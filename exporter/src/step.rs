@@ -44,9 +44,6 @@ pub struct Args {
     nonlinear: bool,
 }
 
-/// The controller output limits of the nonlinear loop: the controller FMU's defaults.
-const U_LIMIT: f64 = 10.0;
-
 /// A failure of `qft step`.
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
@@ -66,8 +63,15 @@ fn nonlinear_loop(
     let n = (args.t_end / args.dt).round() as usize;
     let fail = |t: f64| move |source: NonlinearError| StepError::Nonlinear { t, source };
     let mut actuator = NonlinearActuator::new(NonlinearParams::from_linear(plant)).map_err(fail(0.0))?;
-    let mut compensator = Compensator::new(&d.controller, &d.prefilter, -U_LIMIT, U_LIMIT, 0.0, 0.0)
-        .map_err(|e| InputError::Design(DesignError::Lti(e)))?;
+    let mut compensator = Compensator::new(
+        &d.controller,
+        &d.prefilter,
+        -models::fmu::qft_controller::U_LIMIT,
+        models::fmu::qft_controller::U_LIMIT,
+        0.0,
+        0.0,
+    )
+    .map_err(|e| InputError::Design(DesignError::Lti(e)))?;
     let r = args.amplitude;
     let (mut times, mut force) = (vec![0.0], vec![actuator.force_deviation()]);
     for k in 0..n {

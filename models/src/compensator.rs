@@ -97,7 +97,7 @@ impl Compensator {
             return self.advance(r, y, h);
         }
         let due = (t + h - self.next_sample) / self.ts;
-        if !(due <= MAX_SAMPLES_PER_STEP) || self.next_sample + self.ts == self.next_sample {
+        if due.is_nan() || due > MAX_SAMPLES_PER_STEP || self.next_sample + self.ts == self.next_sample {
             return Err(LtiError::BadTimeStep {
                 what: format!(
                     "sample time Ts for a communication step of {h} s (at most {MAX_SAMPLES_PER_STEP} samples a step)"

@@ -533,13 +533,6 @@ impl NonlinearActuator {
         self.time = t;
     }
 
-    /// Back to the operating point at time 0; the integrator forgets its step size.
-    pub fn reset_to_operating_point(&mut self) {
-        self.state = self.model.p.operating_point().state;
-        self.time = 0.0;
-        self.rk.forget_step();
-    }
-
     /// Replaces the state; it must be finite, with both pressures in `[p_min, p_max]` and the
     /// piston inside the modelled stroke.
     pub fn set_state(&mut self, state: State) -> Result<(), NonlinearError> {
@@ -859,8 +852,6 @@ mod tests {
             b.step(-1.0, 1e-3).unwrap();
         }
         assert_eq!(a.state(), b.state());
-        a.reset_to_operating_point();
-        assert_eq!((a.state(), a.time()), (NonlinearParams::paper().operating_point().state, 0.0));
     }
 
     #[test]

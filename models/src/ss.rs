@@ -110,7 +110,8 @@ impl DiscreteSs {
 /// exactly (ZOH). The discretisation is cached for the last step size, so a co-simulation that
 /// steps at a constant rate pays for the matrix exponential once, and a step allocates nothing.
 ///
-/// A step is proposed, inspected if need be ([`Stepper::proposed_mut`]), then accepted.
+/// A step is proposed, inspected and amended if need be ([`Stepper::proposed`], [`Stepper::keep`]),
+/// then accepted.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stepper {
     ss: Ss,

@@ -25,7 +25,7 @@ pub fn qft_bin() -> &'static Path {
             .status()
             .expect("cargo runs");
         assert!(status.success(), "building qft failed");
-        root().join("target/release/qft")
+        target_dir().join("release/qft")
     })
 }
 

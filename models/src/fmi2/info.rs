@@ -19,7 +19,6 @@ pub enum Causality {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
     Fixed,
-    Tunable,
     Continuous,
 }
 
@@ -46,7 +45,6 @@ impl Variability {
     pub fn as_str(self) -> &'static str {
         match self {
             Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
             Variability::Continuous => "continuous",
         }
     }

@@ -53,8 +53,6 @@ pub enum Call {
     DoStep,
     CancelStep,
     GetStatus,
-    SetInputDerivatives,
-    GetOutputDerivatives,
 }
 
 impl Call {
@@ -67,13 +65,12 @@ impl Call {
             Call::ExitInitializationMode => s == InitializationMode,
             Call::Terminate => matches!(s, StepComplete | StepFailed),
             Call::GetValues => !matches!(s, Instantiated | Fatal),
-            Call::SetValues | Call::SetInputDerivatives => {
+            Call::SetValues => {
                 matches!(s, Instantiated | InitializationMode | StepComplete)
             }
             Call::DoStep => s == StepComplete,
             Call::CancelStep => false,
             Call::GetStatus => matches!(s, StepComplete | StepFailed | Terminated),
-            Call::GetOutputDerivatives => matches!(s, StepComplete | StepFailed | Terminated | Error),
         }
     }
 }
@@ -331,7 +328,6 @@ impl Instance {
         let refused = match (var.causality, var.variability, self.state) {
             (Causality::Input, _, _) => None,
             (Causality::Parameter, Variability::Fixed, State::Instantiated | State::InitializationMode) => None,
-            (Causality::Parameter, Variability::Tunable, _) => None,
             (Causality::Parameter, Variability::Fixed, s) => Some(format!(
                 "`{name}` is a fixed parameter; set it before fmi2ExitInitializationMode, not in state {s:?}"
             )),

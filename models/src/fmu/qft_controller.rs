@@ -22,6 +22,9 @@ const U_MAX: usize = 4;
 const TS: usize = 5;
 const FIRST_COEFF: usize = 6;
 
+/// The default output limit, V: the valve's input range.
+pub const U_LIMIT: f64 = 10.0;
+
 /// The four coefficient arrays in variable order.
 const ARRAYS: [&str; 4] = ["K_num", "K_den", "F_num", "F_den"];
 
@@ -40,8 +43,8 @@ pub fn info(design: &Design) -> ModelInfo {
         ),
         Variable::input("y", "N", 0.0, "measured force"),
         Variable::output("u", "V", "valve voltage, K (F r - y) saturated to [u_min, u_max]"),
-        Variable::parameter("u_min", Some("V"), -10.0, "lower output limit"),
-        Variable::parameter("u_max", Some("V"), 10.0, "upper output limit"),
+        Variable::parameter("u_min", Some("V"), -U_LIMIT, "lower output limit"),
+        Variable::parameter("u_max", Some("V"), U_LIMIT, "upper output limit"),
         Variable::parameter("Ts", Some("s"), 0.0, "sample time; 0 runs the compensator in continuous time")
             .with_min(0.0),
     ];
