@@ -37,8 +37,7 @@ fn stage<T>(n: usize, of: usize, name: &str, f: impl FnOnce() -> T) -> T {
 }
 
 fn write(path: &Path, text: &str) -> Result<(), ExportError> {
-    std::fs::write(path, text)
-        .map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })
+    std::fs::write(path, text).map_err(write_error(path))
 }
 
 /// Writes `report.html` for a design, atomically.
@@ -53,16 +52,14 @@ fn write_report(
     let path = out.join("report.html");
     let tmp = out.join(".report.html.tmp");
     write(&tmp, &html)?;
-    std::fs::rename(&tmp, &path)
-        .map_err(|e| ExportError::Write { path: path.display().to_string(), message: e.to_string() })?;
+    std::fs::rename(&tmp, &path).map_err(write_error(&path))?;
     Ok(path)
 }
 
 /// `qft export report`: the report alone, for an existing design.
 pub fn run_report(args: &ExportArgs) -> Result<ExitCode, ExportError> {
     let (design, actuator) = args.load()?;
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| ExportError::Write { path: args.out.display().to_string(), message: e.to_string() })?;
+    std::fs::create_dir_all(&args.out).map_err(write_error(&args.out))?;
     println!("wrote {}", write_report(&design, &actuator, None, &args.out)?.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -70,11 +67,9 @@ pub fn run_report(args: &ExportArgs) -> Result<ExitCode, ExportError> {
 pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
     let actuator = crate::inputs::actuator(args.plant.as_deref())?;
     let out = &args.out;
-    std::fs::create_dir_all(out)
-        .map_err(|e| ExportError::Write { path: out.display().to_string(), message: e.to_string() })?;
+    std::fs::create_dir_all(out).map_err(write_error(out))?;
     let staging = out.join(format!(".qft-all-{}", std::process::id()));
-    std::fs::create_dir_all(&staging)
-        .map_err(|e| ExportError::Write { path: staging.display().to_string(), message: e.to_string() })?;
+    std::fs::create_dir_all(&staging).map_err(write_error(&staging))?;
     let result = build(&actuator, &staging);
     let outcome = result.and_then(|designed| publish(&staging, out).map(|()| designed));
     let _ = std::fs::remove_dir_all(&staging);

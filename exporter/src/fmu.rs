@@ -28,7 +28,7 @@ pub enum ExportError {
 }
 
 /// Maps an I/O error on `path` to [`ExportError::Write`], naming the path.
-pub(crate) fn write_error(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
+pub(crate) fn write_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> ExportError + '_ {
     move |e| ExportError::Write { path: path.display().to_string(), message: e.to_string() }
 }
 

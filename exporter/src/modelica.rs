@@ -14,7 +14,7 @@ use models::actuator::{Actuator, Param, PlantParams};
 use models::design::Design;
 use models::nonlinear::NonlinearParams;
 
-use crate::fmu::ExportError;
+use crate::fmu::{ExportError, write_error};
 use crate::inputs::ExportArgs;
 
 /// The package's name and folder.
@@ -85,19 +85,15 @@ pub fn package_text(design: &Design, actuator: &Actuator) -> String {
         .replace("@VERSION@", env!("CARGO_PKG_VERSION"))
 }
 
-fn write_error(path: &Path, e: impl std::fmt::Display) -> ExportError {
-    ExportError::Write { path: path.display().to_string(), message: e.to_string() }
-}
-
 /// Writes `out/HydraulicQft/package.mo` (and `package.order`), replacing an earlier export
 /// whole; returns the package folder.
 pub fn export_modelica(design: &Design, actuator: &Actuator, out: &Path) -> Result<PathBuf, ExportError> {
-    std::fs::create_dir_all(out).map_err(|e| write_error(out, e))?;
+    std::fs::create_dir_all(out).map_err(write_error(out))?;
     let target = out.join(PACKAGE);
     let staging = out.join(format!(".{PACKAGE}.tmp-{}", std::process::id()));
     let old = out.join(format!(".{PACKAGE}.old-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir(&staging).map_err(|e| write_error(out, e))?;
+    std::fs::create_dir(&staging).map_err(write_error(out))?;
     let written = (|| -> std::io::Result<()> {
         std::fs::write(staging.join("package.mo"), package_text(design, actuator))?;
         std::fs::write(
@@ -108,20 +104,20 @@ pub fn export_modelica(design: &Design, actuator: &Actuator, out: &Path) -> Resu
     })();
     if let Err(e) = written {
         let _ = std::fs::remove_dir_all(&staging);
-        return Err(write_error(&target.join("package.mo"), e));
+        return Err(write_error(&target.join("package.mo"))(e));
     }
     // Move an earlier export aside, put the new one in its place, then drop the old one.
     let had_old = target.exists();
     if had_old && let Err(e) = std::fs::rename(&target, &old) {
         let _ = std::fs::remove_dir_all(&staging);
-        return Err(write_error(&target, e));
+        return Err(write_error(&target)(e));
     }
     if let Err(e) = std::fs::rename(&staging, &target) {
         if had_old {
             let _ = std::fs::rename(&old, &target);
         }
         let _ = std::fs::remove_dir_all(&staging);
-        return Err(write_error(&target, e));
+        return Err(write_error(&target)(e));
     }
     if had_old && std::fs::remove_dir_all(&old).is_err() {
         let _ = std::fs::remove_file(&old);

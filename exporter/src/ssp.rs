@@ -22,7 +22,7 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use zip::write::SimpleFileOptions;
 
-use crate::fmu::{ExportError, export_fmus};
+use crate::fmu::{ExportError, export_fmus, write_error};
 use crate::inputs::ExportArgs;
 
 const SSD_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
@@ -71,10 +71,6 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn write_error(path: &Path, e: impl std::fmt::Display) -> ExportError {
-    ExportError::Write { path: path.display().to_string(), message: e.to_string() }
-}
-
 /// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`, exporting the four FMUs
 /// they hold into a staging folder inside `out` first (removed afterwards).
 pub fn export_ssp(design: &Design, actuator: &Actuator, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
@@ -87,10 +83,10 @@ pub fn export_ssp(design: &Design, actuator: &Actuator, out: &Path) -> Result<Ve
 /// `out/.ssp-<what>-<pid>`, created empty (with `out`); a folder we cannot create anything in is
 /// reported by its own name.
 fn staging_folder(out: &Path, what: &str) -> Result<PathBuf, ExportError> {
-    std::fs::create_dir_all(out).map_err(|e| write_error(out, e))?;
+    std::fs::create_dir_all(out).map_err(write_error(out))?;
     let staging = out.join(format!(".ssp-{what}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir(&staging).map_err(|e| write_error(out, e))?;
+    std::fs::create_dir(&staging).map_err(write_error(out))?;
     Ok(staging)
 }
 
@@ -121,12 +117,12 @@ fn stage(
     for plant in [Plant::Linear, Plant::Nonlinear] {
         let ssd = system_structure(design, actuator, plant);
         let tmp = staging.join(plant.file_name());
-        write_archive(&tmp, &ssd, fmus).map_err(|e| write_error(&out.join(plant.file_name()), e))?;
+        write_archive(&tmp, &ssd, fmus).map_err(write_error(&out.join(plant.file_name())))?;
         staged.push((tmp, out.join(plant.file_name())));
     }
     let mut written = Vec::new();
     for (tmp, path) in staged {
-        std::fs::rename(&tmp, &path).map_err(|e| write_error(&path, e))?;
+        std::fs::rename(&tmp, &path).map_err(write_error(&path))?;
         written.push(path);
     }
     Ok(written)
