@@ -15,11 +15,6 @@ import pytest
 
 import fmu_support as fs
 
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    return fs.exported(tmp_path_factory)
-
-
 @pytest.fixture(params=fs.ALL_FMU_NAMES)
 def name(request):
     return request.param

@@ -9,29 +9,18 @@ at once (it has direct feedthrough), the plant gets V = u, and both step.
 
 import json
 import math
-import re
 import subprocess
 import sys
-import zipfile
 
 import numpy as np
 import pytest
 
 import fmu_support as fs
+import ssp_inputs
 
 STEP = 1000.0  # N, the reference step
 BOUND = 0.005 * STEP  # 0.5% of the step, at every sample
 T_END, DT = 3.0, 1e-3
-
-
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    return fs.exported(tmp_path_factory)
-
-
-@pytest.fixture(scope="module")
-def loop():
-    return fs.require("fmu_loop")
 
 
 def run_loop(loop, fmus, plant="ActuatorLinear", amplitude=STEP, jacobi=False, extra=()):
@@ -173,24 +162,14 @@ def start_values(fmu):
 
 
 @pytest.fixture(scope="module")
-def custom(fmus, tmp_path_factory):
+def custom(tmp_path_factory):
     """A design file (the paper's K scaled by 0.8) and a plant file (ke nominal 60e3 N/m),
     made from the resources of the paper export, and `qft export fmu` of them."""
-    d = tmp_path_factory.mktemp("custom")
-    with zipfile.ZipFile(fmus["QftController"]) as z:
-        design = json.loads(z.read("resources/design.json"))
-    with zipfile.ZipFile(fmus["ActuatorLinear"]) as z:
-        plant = z.read("resources/plant.toml").decode()
-    design["controller"]["num"] = [0.8 * c for c in design["controller"]["num"]]
-    (d / "design.json").write_text(json.dumps(design))
-    plant, n = re.subn(r"(\[ke\]\s*\nnominal\s*=\s*)[^\n]+", r"\g<1>6e4", plant)
-    assert n == 1, "the plant file has no [ke] table with a nominal value first"
-    (d / "plant.toml").write_text(plant)
-    out = d / "fmus"
-    p = fs.run_qft("export", "fmu", "--out", out, "--design", d / "design.json", "--plant", d / "plant.toml")
+    inputs = ssp_inputs.custom_inputs(tmp_path_factory)
+    out = tmp_path_factory.mktemp("custom") / "fmus"
+    p = fs.run_qft("export", "fmu", "--out", out, "--design", inputs["design"], "--plant", inputs["plant"])
     assert p.returncode == 0, f"qft export fmu --design --plant exited {p.returncode}:\n{p.stderr}"
-    return {"design": d / "design.json", "plant": d / "plant.toml", "design_data": design,
-            "fmus": {n: out / f"{n}.fmu" for n in fs.FMU_NAMES}}
+    return {**inputs, "fmus": {n: out / f"{n}.fmu" for n in fs.FMU_NAMES}}
 
 
 def test_export_of_a_design_and_plant_file_matches_rust(loop, custom):

@@ -18,16 +18,6 @@ GROWTH_LIMIT = 2 * 1024 * 1024  # bytes of RSS growth allowed over the cycles (2
 WARMUP = 200
 
 
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    return fs.exported(tmp_path_factory)
-
-
-@pytest.fixture(scope="module")
-def loop():
-    return fs.require("fmu_loop")
-
-
 def rss():
     psutil = fs.require("psutil")
     gc.collect()

@@ -14,16 +14,6 @@ DT = 1e-3
 WRONG_GUID = "{00000000-0000-0000-0000-000000000000}"
 
 
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    return fs.exported(tmp_path_factory)
-
-
-@pytest.fixture(scope="module")
-def loop():
-    return fs.require("fmu_loop")
-
-
 @pytest.fixture(params=fs.FMU_NAMES)
 def name(request):
     return request.param

@@ -15,16 +15,6 @@ DT, T1, T2, T_END = 1e-3, 1.0, 2.0, 3.0
 EXTRA = {"ActuatorLinear": ("x",), "ActuatorNonlinear": ("x", "xsp", "Pi", "Po", "F_contact")}
 
 
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    return fs.exported(tmp_path_factory)
-
-
-@pytest.fixture(scope="module")
-def loop():
-    return fs.require("fmu_loop")
-
-
 @pytest.fixture(params=fs.PLANTS)
 def plant(request):
     return request.param
