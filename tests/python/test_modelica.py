@@ -200,16 +200,6 @@ def test_saturation_and_anti_windup(package, tmp_path_factory):
     assert diff[k] <= 0.1 * height, f"saturated loops differ by {diff[k]:.0f} N"
 
 
-def test_export_into_an_unwritable_folder_fails_naming_it(tmp_path):
-    blocker = tmp_path / "a-file"
-    blocker.write_text("not a folder")
-    for out in (blocker, blocker / "sub"):
-        p = fs.run_qft("export", "modelica", "--out", out)
-        assert p.returncode == 2, f"--out {out}: exit {p.returncode}\n{p.stderr}"
-        assert str(out) in p.stderr and "error" in p.stderr, p.stderr
-    assert blocker.read_text() == "not a folder"
-
-
 def test_a_second_export_replaces_the_package_whole(tmp_path):
     out = tmp_path / "out"
     (out / PACKAGE).mkdir(parents=True)

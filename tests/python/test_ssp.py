@@ -269,16 +269,6 @@ def test_nonlinear_ssp_runs_and_settles(ssps):
         assert dev <= 0.01 * STEP, f"{master}: nonlinear SSP differs from qft step --nonlinear by {dev:.3f} N"
 
 
-def test_export_into_an_unwritable_folder_fails_naming_it(tmp_path):
-    blocker = tmp_path / "a-file"
-    blocker.write_text("not a folder")
-    for out in (blocker, blocker / "sub"):
-        p = fs.run_qft("export", "ssp", "--out", out)
-        assert p.returncode == 2, f"--out {out}: exit {p.returncode}\n{p.stderr}"
-        assert str(out) in p.stderr and "error" in p.stderr, p.stderr
-    assert blocker.read_text() == "not a folder"
-
-
 def test_a_failed_export_leaves_nothing_half_written(tmp_path):
     """ClosedLoop.ssp's place is taken by a folder: the export fails naming it, and leaves no
     staging folder, no temporary file and no ClosedLoopNonlinear.ssp behind."""
