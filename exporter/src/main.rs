@@ -4,6 +4,7 @@
 
 mod all;
 mod analyze;
+mod campaign;
 mod design_cmd;
 mod fmu;
 mod fmudoc;
@@ -42,6 +43,8 @@ enum Command {
     Export(Export),
     /// Closed-loop step response F(s)T(s) of the nominal plant (the reference for co-simulation).
     Step(step::Args),
+    /// Robustness campaign: closed-loop step responses through the FMUs over plants sampled from the box.
+    Campaign(campaign::Args),
 }
 
 #[derive(Subcommand)]
@@ -72,6 +75,7 @@ fn main() -> ExitCode {
         Command::Export(Export::Ssp(args)) => ssp::run(&args).map_err(|e| e.to_string()),
         Command::Export(Export::Modelica(args)) => modelica::run(&args).map_err(|e| e.to_string()),
         Command::Step(args) => step::run(&args).map_err(|e| e.to_string()),
+        Command::Campaign(args) => campaign::run(&args).map_err(|e| e.to_string()),
     };
     match result {
         Ok(code) => code,

@@ -363,12 +363,8 @@ pub fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> Str
         None if all_met => "<p class=\"ok\"><b>Every spec is met</b> on the full 3^10 plant grid.</p>".into(),
         None => "<p class=\"bad\"><b>Some specs are not met</b>: see the spec table.</p>".into(),
     };
-    format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>QFT design report</title>\n<style>\
-         body{{font-family:sans-serif;max-width:70em;margin:1em auto;padding:0 1em}}\
-         table{{border-collapse:collapse;margin:0.5em 0}}td,th{{border:1px solid #ccc;padding:2px 6px;text-align:right}}\
-         .ok{{color:#176d22}}.bad{{color:#b00020}}svg{{display:block;margin:1em 0}}</style></head><body>\n\
-         <h1>QFT design report: hydraulic force actuator</h1>\n{status}\n\
+    let body = format!(
+        "<h1>QFT design report: hydraulic force actuator</h1>\n{status}\n\
          <section id=\"design\"><h2>Design</h2>\n{k}{f}</section>\n\
          <section id=\"specs\"><h2>Specs and margins</h2>\n{table}</section>\n\
          <section id=\"nichols\"><h2>Nichols chart</h2>\n<p>Templates of the loop L = G K at the design frequencies \
@@ -377,7 +373,7 @@ pub fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> Str
          <section id=\"closed-loop\"><h2>Closed-loop magnitude</h2>\n{bode_t}{bode_ft}</section>\n\
          <section id=\"steps\"><h2>Step responses</h2>\n{steps}</section>\n\
          <section id=\"prefilter\"><h2>Prefilter fit</h2>\n{pf}</section>\n\
-         <section id=\"reproduction\"><h2>Reproduction of the paper</h2>\n{repro}</section>\n</body></html>\n",
+         <section id=\"reproduction\"><h2>Reproduction of the paper</h2>\n{repro}</section>\n",
         k = tf_html("K(s)", &d.design.controller),
         f = tf_html("F(s)", &d.design.prefilter),
         table = spec_table(a),
@@ -387,5 +383,17 @@ pub fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> Str
         steps = steps(d),
         pf = prefilter_fit(d),
         repro = reproduction(reproduction_json),
+    );
+    page("QFT design report", &body)
+}
+
+/// A self-contained HTML page: `title`, the shared style, and `body`.
+pub fn page(title: &str, body: &str) -> String {
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\
+         body{{font-family:sans-serif;max-width:70em;margin:1em auto;padding:0 1em}}\
+         table{{border-collapse:collapse;margin:0.5em 0}}td,th{{border:1px solid #ccc;padding:2px 6px;text-align:right}}\
+         .ok{{color:#176d22}}.bad{{color:#b00020}}svg{{display:block;margin:1em 0}}</style></head><body>\n{body}</body></html>\n",
+        escape(title)
     )
 }

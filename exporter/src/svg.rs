@@ -163,7 +163,8 @@ impl Plot {
         };
         for x in xs {
             let px = self.x_to_px(x);
-            let text = if self.x_log { format!("{x}") } else { format!("{x:.0}") };
+            // Linear ticks are rounded to their step already (see `linear_ticks`).
+            let text = format!("{x}");
             let _ = writeln!(s, "<line x1=\"{px:.1}\" y1=\"{y0}\" x2=\"{px:.1}\" y2=\"{y1}\" stroke=\"#ddd\"/>");
             let _ = writeln!(s, "<text x=\"{px:.1}\" y=\"{}\" text-anchor=\"middle\">{text}</text>", y1 + 16.0);
         }

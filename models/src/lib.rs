@@ -43,6 +43,7 @@
 //! - [`compensator`]: `u = sat(K (F r - y))` as it runs, continuous or sampled, with anti-windup.
 //! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the three models
 //!   behind the FMUs.
+//! - [`step_info`]: overshoot, rise and settling time, steady-state error of a step response.
 //! - [`paper`]: the paper's published figures, the reference of the reproduction.
 //! - [`error`]: one error enum per domain.
 
@@ -63,5 +64,6 @@ pub mod qft;
 pub mod shaping;
 pub mod specs;
 pub mod ss;
+pub mod step_info;
 pub mod templates;
 pub mod tf;

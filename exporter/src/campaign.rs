@@ -1,0 +1,567 @@
+//! `qft campaign`: a robustness campaign through the FMUs, as a user's co-simulation test runs it.
+//!
+//! The plan is `--samples` plants drawn from the uncertainty box by Latin hypercube sampling
+//! (each parameter's range cut into `N` equal strata, one sample in each, strata paired at
+//! random across parameters), plus the box's 2^10 vertices unless `--no-vertices`. Each sample
+//! is one closed-loop step response co-simulated through the exported `QftController.fmu` and
+//! `ActuatorLinear.fmu` (or `ActuatorNonlinear.fmu` with `--nonlinear`), loaded with
+//! [`exporter::host`] exactly as any FMI importer loads them, on every core.
+//!
+//! The loop of one sample: instantiate both FMUs, set the plant's ten parameters, initialise
+//! (start 0, stop `--t-end`); then at each communication point `t_k = k dt`, read the plant's
+//! `F`, set the controller's `r` (the step, from t = 0) and `y = F`, read `u` (direct
+//! feedthrough: it follows the inputs at once), set the plant's `V = u`, and step the
+//! controller, then the plant, from `t_k` to `t_k + dt`. The figures of each response are
+//! [`models::step_info::StepInfo`]'s.
+//!
+//! Written into `--out` (default `campaign/`):
+//! - `fmus/`: the FMUs the campaign ran;
+//! - `campaign.json`: the settings;
+//! - `plan.csv`: `sample,kind,ke,...,tau` (kind `lhs` or `vertex`), SI units;
+//! - `campaign.csv`: the plan with `overshoot_pct,rise_time_s,settling_time_s,steady_state_error_N`;
+//! - `campaign.html`: the figures' statistics, histograms and worst samples.
+//!
+//! With `--plan-only` it stops after `plan.csv`, for running the plan elsewhere:
+//! `exporter/python/qft_campaign_dask.py DIR` runs the same plan on a Dask cluster with fmpy and
+//! writes the same CSV.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use models::actuator::{Actuator, Param};
+use models::step_info::StepInfo;
+use rand::seq::SliceRandom;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+
+use crate::fmu::{ExportError, export_fmus, write_error};
+use crate::inputs::{InputError, actuator, design};
+use crate::svg::{Plot, Series, Style};
+use exporter::host::{Fmu, HostError, Vr, unpack};
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Plant file (TOML) whose uncertainty box is sampled; default: the paper's actuator.
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
+    /// `paper` (the paper's K and F) or a design JSON file: the controller FMU's design.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    design: String,
+    /// Latin hypercube samples (the 2^10 vertices come on top).
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    samples: usize,
+    /// Seed of the Latin hypercube: the same seed gives the same plan.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    seed: u64,
+    /// Leave out the 2^10 vertices of the box.
+    #[arg(long)]
+    no_vertices: bool,
+    /// Co-simulate ActuatorNonlinear.fmu instead of ActuatorLinear.fmu.
+    #[arg(long)]
+    nonlinear: bool,
+    /// Reference step, N.
+    #[arg(long, value_name = "N", default_value_t = 1000.0)]
+    amplitude: f64,
+    /// End time of each run, s.
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    t_end: f64,
+    /// Communication step, s.
+    #[arg(long, value_name = "S", default_value_t = 1e-3)]
+    dt: f64,
+    /// Worker threads; default: one per core.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Write the FMUs, campaign.json and plan.csv only; simulate nothing.
+    #[arg(long)]
+    plan_only: bool,
+    /// Output folder, created if missing.
+    #[arg(long, value_name = "DIR", default_value = "campaign")]
+    out: PathBuf,
+}
+
+/// A failure of `qft campaign`.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    /// The exported FMUs could not be loaded.
+    #[error(transparent)]
+    Host(#[from] HostError),
+}
+
+/// How a sample was drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    Lhs,
+    Vertex,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Lhs => "lhs",
+            Kind::Vertex => "vertex",
+        }
+    }
+}
+
+/// One plant of the plan: its values in [`Param::ALL`] order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    pub kind: Kind,
+    pub values: [f64; 10],
+}
+
+/// `n` Latin hypercube samples of the box, from `seed`.
+pub fn latin_hypercube(actuator: &Actuator, n: usize, seed: u64) -> Vec<Sample> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut samples = vec![Sample { kind: Kind::Lhs, values: [0.0; 10] }; n];
+    for (j, p) in Param::ALL.iter().enumerate() {
+        let r = actuator.range(*p);
+        let mut strata: Vec<usize> = (0..n).collect();
+        strata.shuffle(&mut rng);
+        for (sample, stratum) in samples.iter_mut().zip(strata) {
+            let u: f64 = rng.random();
+            sample.values[j] = r.min + (stratum as f64 + u) / n as f64 * (r.max - r.min);
+        }
+    }
+    samples
+}
+
+/// The 2^10 vertices of the box: bit `j` of the vertex number set takes parameter `j` at its max.
+pub fn vertices(actuator: &Actuator) -> Vec<Sample> {
+    (0..1usize << Param::ALL.len())
+        .map(|i| Sample {
+            kind: Kind::Vertex,
+            values: std::array::from_fn(|j| {
+                let r = actuator.range(Param::ALL[j]);
+                if i >> j & 1 == 1 { r.max } else { r.min }
+            }),
+        })
+        .collect()
+}
+
+/// The settings of a run, as `campaign.json` records them.
+#[derive(Debug, Clone, serde::Serialize)]
+struct Settings {
+    plant_fmu: &'static str,
+    amplitude: f64,
+    t_end: f64,
+    dt: f64,
+    samples: usize,
+    seed: u64,
+    vertices: bool,
+    design: String,
+    plant: String,
+}
+
+impl Settings {
+    fn steps(&self) -> usize {
+        (self.t_end / self.dt).round() as usize
+    }
+}
+
+/// Refuses flag values that cannot give a meaningful run, naming the flag.
+fn check(args: &Args) -> Result<(), InputError> {
+    let flag = |flag, value: String, allowed| Err(InputError::Flag { flag, value, allowed });
+    if !(args.amplitude.is_finite() && args.amplitude != 0.0) {
+        return flag("amplitude", args.amplitude.to_string(), "give a finite, non-zero step in N");
+    }
+    if !(args.t_end.is_finite() && args.t_end > 0.0) {
+        return flag("t-end", args.t_end.to_string(), "give a positive end time in s");
+    }
+    if !(args.dt.is_finite() && args.dt > 0.0 && args.t_end / args.dt <= 1e7) {
+        return flag("dt", args.dt.to_string(), "give a positive step in s, at most 1e7 steps up to --t-end");
+    }
+    if args.samples > 10_000_000 {
+        return flag("samples", args.samples.to_string(), "give at most 10 million samples");
+    }
+    if args.samples == 0 && args.no_vertices {
+        return flag("samples", "0".into(), "with --no-vertices the plan needs at least one sample");
+    }
+    if args.threads == Some(0) {
+        return flag("threads", "0".into(), "give at least one thread, or leave it out for one per core");
+    }
+    Ok(())
+}
+
+/// The value references a run uses.
+struct Wiring {
+    r: Vr,
+    y: Vr,
+    u: Vr,
+    v: Vr,
+    f: Vr,
+    parameters: [Vr; 10],
+}
+
+impl Wiring {
+    fn of(controller: &Fmu, plant: &Fmu) -> Result<Wiring, HostError> {
+        let mut parameters = [0; 10];
+        for (vr, p) in parameters.iter_mut().zip(Param::ALL) {
+            *vr = plant.vr(p.name())?;
+        }
+        Ok(Wiring {
+            r: controller.vr("r")?,
+            y: controller.vr("y")?,
+            u: controller.vr("u")?,
+            v: plant.vr("V")?,
+            f: plant.vr("F")?,
+            parameters,
+        })
+    }
+}
+
+/// The plant force at `t_k = k dt`, `k = 0..=n`, of one sample's closed loop (module docs).
+fn simulate(
+    controller: &Fmu,
+    plant: &Fmu,
+    wiring: &Wiring,
+    sample: &Sample,
+    s: &Settings,
+) -> Result<Vec<f64>, HostError> {
+    let mut k_fmu = controller.instantiate("controller", false)?;
+    let mut g_fmu = plant.instantiate("plant", false)?;
+    g_fmu.set(&wiring.parameters, &sample.values)?;
+    k_fmu.initialize(0.0, Some(s.t_end))?;
+    g_fmu.initialize(0.0, Some(s.t_end))?;
+    let n = s.steps();
+    let mut force = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let y = g_fmu.get(wiring.f)?;
+        force.push(y);
+        if k == n {
+            break;
+        }
+        let t = k as f64 * s.dt;
+        k_fmu.set(&[wiring.r, wiring.y], &[s.amplitude, y])?;
+        let u = k_fmu.get(wiring.u)?;
+        g_fmu.set(&[wiring.v], &[u])?;
+        k_fmu.step(t, s.dt)?;
+        g_fmu.step(t, s.dt)?;
+    }
+    k_fmu.terminate()?;
+    g_fmu.terminate()?;
+    Ok(force)
+}
+
+/// The figures of one sample, or why its run failed.
+type Outcome = Result<StepInfo, HostError>;
+
+/// A folder removed when dropped: the FMUs unpacked for the run.
+struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs every sample of `plan` through the FMUs in `fmus`, on the current rayon pool.
+fn run_plan(plan: &[Sample], fmus: &Path, s: &Settings) -> Result<Vec<Outcome>, CampaignError> {
+    let scratch = Scratch(std::env::temp_dir().join(format!("qft-campaign-{}", std::process::id())));
+    let load = |name: &str| -> Result<Fmu, HostError> {
+        Fmu::load(&unpack(&fmus.join(format!("{name}.fmu")), &scratch.0.join(name))?)
+    };
+    let (controller, plant) = (load("QftController")?, load(s.plant_fmu)?);
+    let wiring = Wiring::of(&controller, &plant)?;
+    let times: Vec<f64> = (0..=s.steps()).map(|k| k as f64 * s.dt).collect();
+    let bar = ProgressBar::new(plan.len() as u64).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} samples, {per_sec}, {eta} left").expect("a valid template"),
+    );
+    let outcomes = plan
+        .par_iter()
+        .progress_with(bar)
+        .map(|sample| {
+            let force = simulate(&controller, &plant, &wiring, sample, s)?;
+            Ok(StepInfo::of(&times, &force, s.amplitude))
+        })
+        .collect();
+    Ok(outcomes)
+}
+
+const HEADER: &str = "sample,kind,ke,Ks,Kp,C,d,ma,Ai,Ao,ksp,tau";
+const FIGURES: &str = "overshoot_pct,rise_time_s,settling_time_s,steady_state_error_N";
+
+/// One CSV row of the plan: `sample,kind,<ten values>`, numbers in shortest round-trip form.
+fn plan_row(i: usize, sample: &Sample) -> String {
+    let values: Vec<String> = sample.values.iter().map(|v| format!("{v:?}")).collect();
+    format!("{i},{},{}", sample.kind.name(), values.join(","))
+}
+
+fn plan_csv(plan: &[Sample]) -> String {
+    let mut s = format!("{HEADER}\n");
+    for (i, sample) in plan.iter().enumerate() {
+        let _ = writeln!(s, "{}", plan_row(i, sample));
+    }
+    s
+}
+
+fn campaign_csv(plan: &[Sample], outcomes: &[Outcome]) -> String {
+    let mut s = format!("{HEADER},{FIGURES}\n");
+    for (i, (sample, outcome)) in plan.iter().zip(outcomes).enumerate() {
+        let f = figures(outcome).map(|x| format!("{x:?}"));
+        let _ = writeln!(s, "{},{}", plan_row(i, sample), f.join(","));
+    }
+    s
+}
+
+/// `[overshoot %, rise s, settling s, steady-state error N]`, NaN for a failed run.
+fn figures(outcome: &Outcome) -> [f64; 4] {
+    match outcome {
+        Ok(i) => [i.overshoot_pct, i.rise_time, i.settling_time, i.steady_state_error],
+        Err(_) => [f64::NAN; 4],
+    }
+}
+
+/// Writes `text` to `dir/name` through a temporary file, so no half-written file is left.
+fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ExportError> {
+    let (path, tmp) = (dir.join(name), dir.join(format!(".{name}.tmp")));
+    std::fs::write(&tmp, text).map_err(write_error(&tmp))?;
+    std::fs::rename(&tmp, &path).map_err(write_error(&path))?;
+    Ok(path)
+}
+
+pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
+    check(args)?;
+    let (design, actuator) = (design(&args.design)?, actuator(args.plant.as_deref())?);
+    let s = Settings {
+        plant_fmu: if args.nonlinear { "ActuatorNonlinear" } else { "ActuatorLinear" },
+        amplitude: args.amplitude,
+        t_end: args.t_end,
+        dt: args.dt,
+        samples: args.samples,
+        seed: args.seed,
+        vertices: !args.no_vertices,
+        design: args.design.clone(),
+        plant: args.plant.as_ref().map_or("paper".into(), |p| p.display().to_string()),
+    };
+    let mut plan = latin_hypercube(&actuator, args.samples, args.seed);
+    if s.vertices {
+        plan.extend(vertices(&actuator));
+    }
+    let fmus = args.out.join("fmus");
+    export_fmus(&design, &actuator, &fmus)?;
+    let json = serde_json::to_string_pretty(&s).expect("plain settings serialise");
+    for (name, text) in [("campaign.json", json), ("plan.csv", plan_csv(&plan))] {
+        println!("wrote {}", write_atomic(&args.out, name, &text)?.display());
+    }
+    if args.plan_only {
+        return Ok(ExitCode::SUCCESS);
+    }
+    let start = Instant::now();
+    let outcomes = match args.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("a thread pool of n >= 1 threads")
+            .install(|| run_plan(&plan, &fmus, &s))?,
+        None => run_plan(&plan, &fmus, &s)?,
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    let html = campaign_html(&plan, &outcomes, &s, seconds);
+    for (name, text) in [("campaign.csv", campaign_csv(&plan, &outcomes)), ("campaign.html", html)] {
+        println!("wrote {}", write_atomic(&args.out, name, &text)?.display());
+    }
+    print!("{}", summary(&plan, &outcomes, seconds));
+    let failed: Vec<(usize, &HostError)> =
+        outcomes.iter().enumerate().filter_map(|(i, o)| o.as_ref().err().map(|e| (i, e))).collect();
+    if let Some((i, e)) = failed.first() {
+        eprintln!(
+            "qft: {} of {} runs failed (figures NaN in the CSV); the first, sample {i}: {e}",
+            failed.len(),
+            plan.len()
+        );
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// min, median and max of the finite values, and how many are not finite.
+fn statistics(values: &[f64]) -> Option<(f64, f64, f64, usize)> {
+    let mut finite: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    finite.sort_by(f64::total_cmp);
+    let (first, last) = (*finite.first()?, *finite.last()?);
+    Some((first, finite[finite.len() / 2], last, values.len() - finite.len()))
+}
+
+/// The figures' names with units, in [`figures`] order.
+const FIGURE_NAMES: [&str; 4] = ["overshoot (%)", "rise time (s)", "settling time (2%, s)", "steady-state error (N)"];
+
+fn columns(outcomes: &[Outcome]) -> [Vec<f64>; 4] {
+    std::array::from_fn(|j| outcomes.iter().map(|o| figures(o)[j]).collect())
+}
+
+fn summary(plan: &[Sample], outcomes: &[Outcome], seconds: f64) -> String {
+    let mut s = format!(
+        "{} closed-loop runs in {seconds:.2} s ({:.0} runs/s)\n{:<24} {:>12} {:>12} {:>12} {:>8}\n",
+        plan.len(),
+        plan.len() as f64 / seconds,
+        "figure",
+        "min",
+        "median",
+        "max",
+        "not set"
+    );
+    for (name, column) in FIGURE_NAMES.iter().zip(columns(outcomes)) {
+        match statistics(&column) {
+            Some((lo, mid, hi, bad)) => {
+                let _ = writeln!(s, "{name:<24} {lo:>12.5} {mid:>12.5} {hi:>12.5} {bad:>8}");
+            }
+            None => {
+                let _ = writeln!(s, "{name:<24} {:>12} {:>12} {:>12} {:>8}", "-", "-", "-", column.len());
+            }
+        }
+    }
+    s
+}
+
+/// A histogram of the finite values of each kind of sample, 30 bins over their range.
+fn histogram(name: &str, plan: &[Sample], column: &[f64]) -> String {
+    const BINS: usize = 30;
+    let Some((lo, _, hi, _)) = statistics(column) else {
+        return format!("<p>{name}: no run gave a value.</p>\n");
+    };
+    let width = if hi > lo { (hi - lo) / BINS as f64 } else { lo.abs().max(1e-9) / BINS as f64 };
+    let count = |kind: Kind| {
+        let mut counts = [0usize; BINS];
+        for (sample, x) in plan.iter().zip(column) {
+            if sample.kind == kind && x.is_finite() {
+                counts[(((x - lo) / width) as usize).min(BINS - 1)] += 1;
+            }
+        }
+        counts
+    };
+    let bars = |counts: &[usize; BINS]| -> Vec<Vec<(f64, f64)>> {
+        (0..BINS)
+            .filter(|&b| counts[b] > 0)
+            .map(|b| {
+                let (x0, x1, y) = (lo + b as f64 * width, lo + (b + 1) as f64 * width, counts[b] as f64);
+                vec![(x0, 0.0), (x0, y), (x1, y), (x1, 0.0)]
+            })
+            .collect()
+    };
+    let (lhs, vertex) = (count(Kind::Lhs), count(Kind::Vertex));
+    let top = lhs.iter().chain(&vertex).copied().max().unwrap_or(1).max(1) as f64;
+    let mut series = vec![Series::many("Latin hypercube", "#1f5fbf", Style::Polygon, bars(&lhs))];
+    if vertex.iter().any(|&c| c > 0) {
+        series.push(Series::many("vertices", "#c0392b", Style::Polygon, bars(&vertex)));
+    }
+    Plot {
+        title: format!("Distribution of the {name}"),
+        x_label: name.into(),
+        y_label: "samples".into(),
+        x_log: false,
+        x_range: (lo - width, lo + (BINS + 1) as f64 * width),
+        y_range: (0.0, 1.1 * top),
+        series,
+        labels: vec![],
+    }
+    .to_svg()
+}
+
+/// The samples with the largest overshoot, worst first.
+fn worst(plan: &[Sample], outcomes: &[Outcome], n: usize) -> Vec<usize> {
+    let overshoot = |i: usize| figures(&outcomes[i])[0];
+    let mut order: Vec<usize> = (0..plan.len()).filter(|&i| overshoot(i).is_finite()).collect();
+    order.sort_by(|&a, &b| overshoot(b).total_cmp(&overshoot(a)));
+    order.truncate(n);
+    order
+}
+
+fn campaign_html(plan: &[Sample], outcomes: &[Outcome], s: &Settings, seconds: f64) -> String {
+    let mut body = format!(
+        "<h1>Robustness campaign: {} closed-loop step responses</h1>\n<p>{} step of {} N, {} s at a {} s \
+         communication step, plant {}, design {}; {} Latin hypercube samples (seed {}){}. {seconds:.2} s in all.</p>\n",
+        plan.len(),
+        s.plant_fmu,
+        s.amplitude,
+        s.t_end,
+        s.dt,
+        crate::fmudoc::escape(&s.plant),
+        crate::fmudoc::escape(&s.design),
+        s.samples,
+        s.seed,
+        if s.vertices { " and the 1024 vertices of the box" } else { "" },
+    );
+    body += "<section id=\"statistics\"><h2>Statistics</h2>\n<table><tr><th>figure</th><th>min</th><th>median</th>\
+             <th>max</th><th>not set</th></tr>\n";
+    let columns = columns(outcomes);
+    for (name, column) in FIGURE_NAMES.iter().zip(&columns) {
+        if let Some((lo, mid, hi, bad)) = statistics(column) {
+            let _ = writeln!(
+                body,
+                "<tr><td>{name}</td><td>{lo:.5}</td><td>{mid:.5}</td><td>{hi:.5}</td><td>{bad}</td></tr>"
+            );
+        }
+    }
+    body += "</table>\n<p>Not set: rise time when the force never reached 90% of the step, settling time when it \
+             was still outside the 2% band at the end, every figure when the run failed.</p></section>\n";
+    body += "<section id=\"histograms\"><h2>Histograms</h2>\n";
+    for (name, column) in FIGURE_NAMES.iter().zip(&columns) {
+        body += &histogram(name, plan, column);
+    }
+    body += "</section>\n<section id=\"worst\"><h2>Largest overshoot</h2>\n<table><tr><th>sample</th><th>kind</th>";
+    for p in Param::ALL {
+        let _ = write!(body, "<th>{}</th>", p.name());
+    }
+    body += "<th>overshoot (%)</th><th>settling (s)</th></tr>\n";
+    for i in worst(plan, outcomes, 10) {
+        let f = figures(&outcomes[i]);
+        let values: String = plan[i].values.iter().map(|v| format!("<td>{v:.4e}</td>")).collect();
+        let _ = writeln!(
+            body,
+            "<tr><td>{i}</td><td>{}</td>{values}<td>{:.3}</td><td>{:.4}</td></tr>",
+            plan[i].kind.name(),
+            f[0],
+            f[2]
+        );
+    }
+    body += "</table></section>\n";
+    crate::report::page("Robustness campaign", &body)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn latin_hypercube_puts_one_sample_in_each_stratum_of_each_parameter() {
+        let a = Actuator::paper();
+        let n = 37;
+        let plan = latin_hypercube(&a, n, 7);
+        for (j, p) in Param::ALL.iter().enumerate() {
+            let r = a.range(*p);
+            let mut strata: Vec<usize> =
+                plan.iter().map(|s| ((s.values[j] - r.min) / (r.max - r.min) * n as f64) as usize).collect();
+            strata.sort();
+            assert_eq!(strata, (0..n).collect::<Vec<_>>(), "{}", p.name());
+        }
+        assert_eq!(plan, latin_hypercube(&a, n, 7), "the same seed gives the same plan");
+        assert_ne!(plan, latin_hypercube(&a, n, 8));
+    }
+
+    #[test]
+    fn the_vertices_are_the_1024_distinct_corners() {
+        let a = Actuator::paper();
+        let v = vertices(&a);
+        assert_eq!(v.len(), 1024);
+        for (i, s) in v.iter().enumerate() {
+            for (j, p) in Param::ALL.iter().enumerate() {
+                let r = a.range(*p);
+                assert_eq!(s.values[j], if i >> j & 1 == 1 { r.max } else { r.min });
+            }
+        }
+    }
+
+    #[test]
+    fn statistics_ignore_values_that_are_not_set() {
+        assert_eq!(statistics(&[3.0, f64::NAN, 1.0, 2.0]), Some((1.0, 2.0, 3.0, 1)));
+        assert_eq!(statistics(&[f64::NAN]), None);
+    }
+}

@@ -1,0 +1,502 @@
+//! A minimal FMI 2.0 co-simulation host over the C ABI: what a tool does with an FMU.
+//!
+//! [`unpack`] the archive, [`Fmu::load`] the unpacked folder (it reads the GUID, the model
+//! identifier and the value references from `modelDescription.xml` and `dlopen`s
+//! `binaries/linux64/<modelIdentifier>.so`), then [`Fmu::instantiate`] with the GUID and the
+//! resource location `file://<unpacked>/resources`. No part of it comes from the FMUs' own
+//! crates, so `qft campaign` and the end-to-end tests drive the exported binaries exactly as
+//! fmpy or any other importer would.
+//!
+//! ```no_run
+//! use exporter::host::{Fmu, unpack};
+//! let dir = unpack("out/ActuatorLinear.fmu".as_ref(), "/tmp/ActuatorLinear".as_ref())?;
+//! let fmu = Fmu::load(&dir)?;
+//! let (v, f) = (fmu.vr("V")?, fmu.vr("F")?);
+//! let mut plant = fmu.instantiate("plant", false)?;
+//! plant.initialize(0.0, Some(1.0))?;
+//! plant.set(&[v], &[0.5])?;
+//! plant.step(0.0, 1e-3)?;
+//! println!("F = {} N", plant.get(f)?);
+//! # Ok::<(), exporter::host::HostError>(())
+//! ```
+//!
+//! Every call that does not return fmi2OK is a [`HostError`] naming the FMU, the call, the
+//! status and what the instance logged.
+
+use std::collections::HashMap;
+use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+pub type Component = *mut c_void;
+pub type FmuState = *mut c_void;
+pub type Status = c_int;
+pub type Vr = u32;
+
+pub const OK: Status = 0;
+pub const WARNING: Status = 1;
+pub const DISCARD: Status = 2;
+pub const ERROR: Status = 3;
+pub const FATAL: Status = 4;
+const CO_SIMULATION: c_int = 1;
+
+/// Why an FMU could not be loaded or a call on it failed.
+#[derive(thiserror::Error)]
+pub enum HostError {
+    /// The archive cannot be opened or unpacked.
+    #[error("cannot unpack {path}: {message}")]
+    Unpack { path: String, message: String },
+    /// `modelDescription.xml` is missing, malformed or lacks an attribute the host needs.
+    #[error("{path}: {message}")]
+    ModelDescription { path: String, message: String },
+    /// The binary cannot be loaded or lacks an FMI function.
+    #[error("{path}: {message}")]
+    Binary { path: String, message: String },
+    /// The FMU has no variable of that name.
+    #[error("{model}: no variable `{name}`")]
+    NoVariable { model: String, name: String },
+    /// `fmi2Instantiate` returned null.
+    #[error("{model}: fmi2Instantiate(\"{name}\", guid {guid}) returned null; log:\n{log}")]
+    Instantiate { model: String, name: String, guid: String, log: String },
+    /// A call returned a status other than fmi2OK.
+    #[error("{model}: {call} returned status {status}; log:\n{log}")]
+    Call { model: String, call: String, status: Status, log: String },
+}
+
+/// `Debug` prints the message, so that a test's `unwrap` shows the FMU's log as it is.
+impl std::fmt::Debug for HostError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(self, f)
+    }
+}
+
+/// `fmi2CallbackLogger` is variadic in C. Stable Rust cannot define a variadic function, so the
+/// logger takes the format and its first argument as fixed parameters, which is how the x86-64
+/// System V convention passes them; it prints the argument only for the format "%s" (what these
+/// FMUs send), else the format itself.
+type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, *const c_char);
+
+#[repr(C)]
+struct CallbackFunctions {
+    logger: Option<Logger>,
+    allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
+    free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
+    step_finished: Option<unsafe extern "C" fn(*mut c_void, Status)>,
+    component_environment: *mut c_void,
+}
+
+/// What one instance logged; its address is the instance's `componentEnvironment`.
+#[derive(Default)]
+struct Sink {
+    lines: Mutex<Vec<String>>,
+}
+
+unsafe extern "C" fn log_to_sink(
+    env: *mut c_void,
+    name: *const c_char,
+    status: Status,
+    category: *const c_char,
+    format: *const c_char,
+    arg: *const c_char,
+) {
+    let text = |p: *const c_char| {
+        if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
+    };
+    let format = text(format);
+    let message = if format == "%s" { text(arg) } else { format };
+    let line = format!("[{}] status {status} {}: {message}", text(name), text(category));
+    if env.is_null() {
+        eprintln!("{line}");
+    } else {
+        let sink = unsafe { &*(env as *const Sink) };
+        sink.lines.lock().unwrap_or_else(|e| e.into_inner()).push(line);
+    }
+}
+
+/// The FMI 2.0 co-simulation functions of one binary, looked up by name.
+#[derive(Clone, Copy)]
+pub struct Api {
+    pub instantiate: unsafe extern "C" fn(
+        *const c_char,
+        c_int,
+        *const c_char,
+        *const c_char,
+        *const c_void,
+        c_int,
+        c_int,
+    ) -> Component,
+    pub free_instance: unsafe extern "C" fn(Component),
+    pub setup_experiment: unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status,
+    pub enter_initialization_mode: unsafe extern "C" fn(Component) -> Status,
+    pub exit_initialization_mode: unsafe extern "C" fn(Component) -> Status,
+    pub terminate: unsafe extern "C" fn(Component) -> Status,
+    pub reset: unsafe extern "C" fn(Component) -> Status,
+    pub get_real: unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status,
+    pub set_real: unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> Status,
+    pub do_step: unsafe extern "C" fn(Component, f64, f64, c_int) -> Status,
+    pub get_fmu_state: unsafe extern "C" fn(Component, *mut FmuState) -> Status,
+    pub set_fmu_state: unsafe extern "C" fn(Component, FmuState) -> Status,
+    pub free_fmu_state: unsafe extern "C" fn(Component, *mut FmuState) -> Status,
+    pub serialized_fmu_state_size: unsafe extern "C" fn(Component, FmuState, *mut usize) -> Status,
+    pub serialize_fmu_state: unsafe extern "C" fn(Component, FmuState, *mut u8, usize) -> Status,
+    pub deserialize_fmu_state: unsafe extern "C" fn(Component, *const u8, usize, *mut FmuState) -> Status,
+}
+
+/// Unpacks the FMU archive `fmu` into `dest` (created; emptied first) and returns `dest`.
+pub fn unpack(fmu: &Path, dest: &Path) -> Result<PathBuf, HostError> {
+    let fail =
+        |e: &dyn std::fmt::Display| HostError::Unpack { path: fmu.display().to_string(), message: e.to_string() };
+    let _ = std::fs::remove_dir_all(dest);
+    std::fs::create_dir_all(dest).map_err(|e| fail(&format!("cannot create {}: {e}", dest.display())))?;
+    let file = std::fs::File::open(fmu).map_err(|e| fail(&e))?;
+    let mut archive = zip::ZipArchive::new(file).map_err(|e| fail(&format!("not a zip archive: {e}")))?;
+    archive.extract(dest).map_err(|e| fail(&e))?;
+    Ok(dest.to_path_buf())
+}
+
+/// `file://` URI of an absolute path, with every byte outside the unreserved set and `/` escaped.
+pub fn file_uri(path: &Path) -> String {
+    let mut uri = String::from("file://");
+    for &b in path.as_os_str().as_encoded_bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+            uri.push(b as char);
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri
+}
+
+/// What the host needs from `modelDescription.xml`.
+struct Description {
+    guid: String,
+    model_identifier: String,
+    vrs: HashMap<String, Vr>,
+}
+
+/// Reads the GUID, the co-simulation model identifier and every variable's value reference.
+fn read_description(xml: &str) -> Result<Description, String> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let (mut guid, mut model_identifier, mut vrs) = (None, None, HashMap::new());
+    loop {
+        let e = match reader.read_event().map_err(|e| format!("malformed XML: {e}"))? {
+            Event::Start(e) | Event::Empty(e) => e,
+            Event::Eof => break,
+            _ => continue,
+        };
+        let attribute = |name: &str| -> Result<Option<String>, String> {
+            match e.try_get_attribute(name).map_err(|err| format!("malformed attribute: {err}"))? {
+                Some(a) => Ok(Some(
+                    a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                        .map_err(|err| format!("{name}: {err}"))?
+                        .into_owned(),
+                )),
+                None => Ok(None),
+            }
+        };
+        match e.name().as_ref() {
+            "fmiModelDescription" => guid = attribute("guid")?,
+            "CoSimulation" => model_identifier = attribute("modelIdentifier")?,
+            "ScalarVariable" => {
+                let name = attribute("name")?.ok_or("a ScalarVariable without a name")?;
+                let vr = attribute("valueReference")?
+                    .and_then(|v| v.parse().ok())
+                    .ok_or_else(|| format!("variable `{name}`: no valid valueReference"))?;
+                vrs.insert(name, vr);
+            }
+            _ => {}
+        }
+    }
+    Ok(Description {
+        guid: guid.ok_or("fmiModelDescription has no guid")?,
+        model_identifier: model_identifier.ok_or("no CoSimulation element with a modelIdentifier")?,
+        vrs,
+    })
+}
+
+/// An unpacked FMU with its binary loaded. It is `Sync`: instances of it may live on many threads
+/// at once (each instance on one thread).
+pub struct Fmu {
+    pub model_identifier: String,
+    pub guid: String,
+    pub dir: PathBuf,
+    /// `file://<dir>/resources`.
+    pub resources: String,
+    vrs: HashMap<String, Vr>,
+    pub api: Api,
+    // Dropped last: the function pointers in `api` point into it.
+    _library: libloading::Library,
+}
+
+impl Fmu {
+    /// Loads the FMU unpacked in `dir`.
+    pub fn load(dir: &Path) -> Result<Fmu, HostError> {
+        let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.to_path_buf());
+        let xml_path = dir.join("modelDescription.xml");
+        let path = xml_path.display().to_string();
+        let xml = std::fs::read_to_string(&xml_path)
+            .map_err(|e| HostError::ModelDescription { path: path.clone(), message: e.to_string() })?;
+        let d = read_description(&xml).map_err(|message| HostError::ModelDescription { path, message })?;
+        let so = dir.join("binaries/linux64").join(format!("{}.so", d.model_identifier));
+        let binary = |message: String| HostError::Binary { path: so.display().to_string(), message };
+        // SAFETY: loading the FMU's binary runs no initialisers of ours; it is a plain cdylib.
+        let library = unsafe { libloading::Library::new(&so) }.map_err(|e| binary(format!("dlopen: {e}")))?;
+        macro_rules! symbol {
+            ($name:literal) => {
+                // SAFETY: the FMI 2.0 standard fixes the signature of each function.
+                *unsafe { library.get(concat!($name, "\0").as_bytes()) }
+                    .map_err(|e| binary(format!("no symbol {}: {e}", $name)))?
+            };
+        }
+        let api = Api {
+            instantiate: symbol!("fmi2Instantiate"),
+            free_instance: symbol!("fmi2FreeInstance"),
+            setup_experiment: symbol!("fmi2SetupExperiment"),
+            enter_initialization_mode: symbol!("fmi2EnterInitializationMode"),
+            exit_initialization_mode: symbol!("fmi2ExitInitializationMode"),
+            terminate: symbol!("fmi2Terminate"),
+            reset: symbol!("fmi2Reset"),
+            get_real: symbol!("fmi2GetReal"),
+            set_real: symbol!("fmi2SetReal"),
+            do_step: symbol!("fmi2DoStep"),
+            get_fmu_state: symbol!("fmi2GetFMUstate"),
+            set_fmu_state: symbol!("fmi2SetFMUstate"),
+            free_fmu_state: symbol!("fmi2FreeFMUstate"),
+            serialized_fmu_state_size: symbol!("fmi2SerializedFMUstateSize"),
+            serialize_fmu_state: symbol!("fmi2SerializeFMUstate"),
+            deserialize_fmu_state: symbol!("fmi2DeSerializeFMUstate"),
+        };
+        let resources = file_uri(&dir.join("resources"));
+        Ok(Fmu {
+            model_identifier: d.model_identifier,
+            guid: d.guid,
+            dir,
+            resources,
+            vrs: d.vrs,
+            api,
+            _library: library,
+        })
+    }
+
+    /// The value reference of the variable `name`.
+    pub fn vr(&self, name: &str) -> Result<Vr, HostError> {
+        self.vrs
+            .get(name)
+            .copied()
+            .ok_or_else(|| HostError::NoVariable { model: self.model_identifier.clone(), name: name.into() })
+    }
+
+    /// Whether the FMU has a variable called `name`.
+    pub fn has(&self, name: &str) -> bool {
+        self.vrs.contains_key(name)
+    }
+
+    /// `fmi2Instantiate` (co-simulation, not visible) with this FMU's GUID and resources.
+    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance<'_>, HostError> {
+        self.instantiate_with(name, &self.guid, logging_on)
+    }
+
+    /// `fmi2Instantiate` with the given GUID.
+    pub fn instantiate_with(&self, name: &str, guid: &str, logging_on: bool) -> Result<Instance<'_>, HostError> {
+        let sink = Box::new(Sink::default());
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(log_to_sink),
+            allocate_memory: Some(libc::calloc),
+            free_memory: Some(libc::free),
+            step_finished: None,
+            component_environment: &*sink as *const Sink as *mut c_void,
+        });
+        let c = |s: &str| CString::new(s.replace('\0', " ")).expect("no interior NUL left");
+        let (c_name, c_guid, c_resources) = (c(name), c(guid), c(&self.resources));
+        // SAFETY: valid strings and callbacks that outlive the instance (owned by it).
+        let component = unsafe {
+            (self.api.instantiate)(
+                c_name.as_ptr(),
+                CO_SIMULATION,
+                c_guid.as_ptr(),
+                c_resources.as_ptr(),
+                &*callbacks as *const CallbackFunctions as *const c_void,
+                0,
+                logging_on as c_int,
+            )
+        };
+        if component.is_null() {
+            return Err(HostError::Instantiate {
+                model: self.model_identifier.clone(),
+                name: name.into(),
+                guid: guid.into(),
+                log: sink.lines.lock().unwrap_or_else(|e| e.into_inner()).join("\n"),
+            });
+        }
+        Ok(Instance { fmu: self, component, _callbacks: callbacks, sink })
+    }
+}
+
+/// An FMU state an instance saved (`fmi2GetFMUstate` or `fmi2DeSerializeFMUstate`). Only the
+/// host makes one, so the pointer inside is always one the FMU handed out; give it back with
+/// [`Instance::free_state`] (a state never freed stays allocated until the instance is freed).
+pub struct State(FmuState);
+
+/// One live FMU instance; freed (`fmi2FreeInstance`) on drop.
+pub struct Instance<'a> {
+    pub fmu: &'a Fmu,
+    pub component: Component,
+    _callbacks: Box<CallbackFunctions>,
+    sink: Box<Sink>,
+}
+
+impl Instance<'_> {
+    /// What the instance has logged so far.
+    pub fn log(&self) -> String {
+        self.sink.lines.lock().unwrap_or_else(|e| e.into_inner()).join("\n")
+    }
+
+    /// `Ok` for fmi2OK, else [`HostError::Call`] naming the call (formatted only then: formatting
+    /// costs more than the call), its status and the log.
+    pub fn check(&self, status: Status, call: impl FnOnce() -> String) -> Result<(), HostError> {
+        if status == OK {
+            return Ok(());
+        }
+        Err(HostError::Call { model: self.fmu.model_identifier.clone(), call: call(), status, log: self.log() })
+    }
+
+    /// `fmi2SetupExperiment` (no tolerance), `fmi2EnterInitializationMode`, then `fmi2ExitInitializationMode`.
+    pub fn initialize(&mut self, start: f64, stop: Option<f64>) -> Result<(), HostError> {
+        self.setup(start, stop)?;
+        self.enter_initialization()?;
+        self.exit_initialization()
+    }
+
+    /// `fmi2SetupExperiment` (no tolerance).
+    pub fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<(), HostError> {
+        let (has_stop, stop_time) = (stop.is_some() as c_int, stop.unwrap_or(0.0));
+        let status = unsafe { (self.fmu.api.setup_experiment)(self.component, 0, 0.0, start, has_stop, stop_time) };
+        self.check(status, || format!("fmi2SetupExperiment(start {start}, stop {stop:?})"))
+    }
+
+    pub fn enter_initialization(&mut self) -> Result<(), HostError> {
+        let status = unsafe { (self.fmu.api.enter_initialization_mode)(self.component) };
+        self.check(status, || "fmi2EnterInitializationMode".into())
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<(), HostError> {
+        let status = unsafe { (self.fmu.api.exit_initialization_mode)(self.component) };
+        self.check(status, || "fmi2ExitInitializationMode".into())
+    }
+
+    pub fn set(&mut self, vrs: &[Vr], values: &[f64]) -> Result<(), HostError> {
+        let n = vrs.len().min(values.len());
+        let status = unsafe { (self.fmu.api.set_real)(self.component, vrs.as_ptr(), n, values.as_ptr()) };
+        self.check(status, || format!("fmi2SetReal({vrs:?}, {values:?})"))
+    }
+
+    pub fn get(&mut self, vr: Vr) -> Result<f64, HostError> {
+        let mut v = 0.0;
+        let status = unsafe { (self.fmu.api.get_real)(self.component, &vr, 1, &mut v) };
+        self.check(status, || format!("fmi2GetReal({vr})"))?;
+        Ok(v)
+    }
+
+    pub fn step(&mut self, t: f64, h: f64) -> Result<(), HostError> {
+        let status = unsafe { (self.fmu.api.do_step)(self.component, t, h, 1) };
+        self.check(status, || format!("fmi2DoStep({t}, {h})"))
+    }
+
+    pub fn terminate(&mut self) -> Result<(), HostError> {
+        let status = unsafe { (self.fmu.api.terminate)(self.component) };
+        self.check(status, || "fmi2Terminate".into())
+    }
+
+    pub fn reset(&mut self) -> Result<(), HostError> {
+        let status = unsafe { (self.fmu.api.reset)(self.component) };
+        self.check(status, || "fmi2Reset".into())
+    }
+
+    /// `fmi2GetFMUstate`: a new saved state, to give back to [`Instance::free_state`].
+    pub fn get_state(&mut self) -> Result<State, HostError> {
+        let mut state: FmuState = std::ptr::null_mut();
+        let status = unsafe { (self.fmu.api.get_fmu_state)(self.component, &mut state) };
+        self.check(status, || "fmi2GetFMUstate".into())?;
+        if state.is_null() {
+            return Err(HostError::Call {
+                model: self.fmu.model_identifier.clone(),
+                call: "fmi2GetFMUstate (fmi2OK with a null state)".into(),
+                status,
+                log: self.log(),
+            });
+        }
+        Ok(State(state))
+    }
+
+    pub fn set_state(&mut self, state: &State) -> Result<(), HostError> {
+        let status = unsafe { (self.fmu.api.set_fmu_state)(self.component, state.0) };
+        self.check(status, || "fmi2SetFMUstate".into())
+    }
+
+    pub fn free_state(&mut self, mut state: State) -> Result<(), HostError> {
+        let status = unsafe { (self.fmu.api.free_fmu_state)(self.component, &mut state.0) };
+        self.check(status, || "fmi2FreeFMUstate".into())
+    }
+
+    pub fn serialize(&mut self, state: &State) -> Result<Vec<u8>, HostError> {
+        let api = self.fmu.api;
+        let mut size = 0;
+        let status = unsafe { (api.serialized_fmu_state_size)(self.component, state.0, &mut size) };
+        self.check(status, || "fmi2SerializedFMUstateSize".into())?;
+        let mut bytes = vec![0u8; size];
+        let status = unsafe { (api.serialize_fmu_state)(self.component, state.0, bytes.as_mut_ptr(), size) };
+        self.check(status, || "fmi2SerializeFMUstate".into())?;
+        Ok(bytes)
+    }
+
+    /// `fmi2DeSerializeFMUstate`: a new saved state, to give back to [`Instance::free_state`].
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<State, HostError> {
+        let mut state: FmuState = std::ptr::null_mut();
+        let status =
+            unsafe { (self.fmu.api.deserialize_fmu_state)(self.component, bytes.as_ptr(), bytes.len(), &mut state) };
+        self.check(status, || "fmi2DeSerializeFMUstate".into())?;
+        Ok(State(state))
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        // SAFETY: a live instance of this binary, freed once.
+        unsafe { (self.fmu.api.free_instance)(self.component) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_description_gives_guid_identifier_and_value_references() {
+        let xml = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{a&amp;b}">
+  <CoSimulation modelIdentifier="Plant"/>
+  <ModelVariables>
+    <ScalarVariable name="V" valueReference="0" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="F" valueReference="7" causality="output"><Real/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+        let d = read_description(xml).unwrap();
+        assert_eq!((d.guid.as_str(), d.model_identifier.as_str()), ("{a&b}", "Plant"));
+        assert_eq!((d.vrs["V"], d.vrs["F"]), (0, 7));
+    }
+
+    #[test]
+    fn a_description_without_what_the_host_needs_is_named() {
+        let e = read_description(r#"<fmiModelDescription guid="g"></fmiModelDescription>"#).err().unwrap();
+        assert!(e.contains("CoSimulation"), "{e}");
+        let e = read_description(r#"<fmiModelDescription guid="g"><CoSimulation modelIdentifier="M"/><ScalarVariable name="x" valueReference="-1"/></fmiModelDescription>"#).err().unwrap();
+        assert!(e.contains("`x`") && e.contains("valueReference"), "{e}");
+    }
+
+    #[test]
+    fn a_missing_archive_is_named() {
+        let e = unpack(Path::new("/nonexistent/X.fmu"), &std::env::temp_dir().join("qft-host-none")).err().unwrap();
+        assert!(e.to_string().contains("/nonexistent/X.fmu"), "{e}");
+    }
+}
