@@ -38,7 +38,7 @@ use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 
 use crate::fmu::{ExportError, export_fmus, write_error};
-use crate::inputs::{InputError, actuator, design};
+use crate::inputs::{InputError, StepArgs, actuator, design};
 use crate::svg::{Plot, Series, Style};
 use exporter::host::{Fmu, HostError, Vr, unpack};
 
@@ -62,15 +62,8 @@ pub struct Args {
     /// Co-simulate ActuatorNonlinear.fmu instead of ActuatorLinear.fmu.
     #[arg(long)]
     nonlinear: bool,
-    /// Reference step, N.
-    #[arg(long, value_name = "N", default_value_t = 1000.0)]
-    amplitude: f64,
-    /// End time of each run, s.
-    #[arg(long, value_name = "S", default_value_t = 3.0)]
-    t_end: f64,
-    /// Communication step, s.
-    #[arg(long, value_name = "S", default_value_t = 1e-3)]
-    dt: f64,
+    #[command(flatten)]
+    step: StepArgs,
     /// Worker threads; default: one per core.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -150,9 +143,8 @@ pub fn vertices(actuator: &Actuator) -> Vec<Sample> {
 #[derive(Debug, Clone, serde::Serialize)]
 struct Settings {
     plant_fmu: &'static str,
-    amplitude: f64,
-    t_end: f64,
-    dt: f64,
+    #[serde(flatten)]
+    step: StepArgs,
     samples: usize,
     seed: u64,
     vertices: bool,
@@ -160,23 +152,12 @@ struct Settings {
     plant: String,
 }
 
-impl Settings {
-    fn steps(&self) -> usize {
-        (self.t_end / self.dt).round() as usize
-    }
-}
-
 /// Refuses flag values that cannot give a meaningful run, naming the flag.
 fn check(args: &Args) -> Result<(), InputError> {
     let flag = |flag, value: String, allowed| Err(InputError::Flag { flag, value, allowed });
-    if !(args.amplitude.is_finite() && args.amplitude != 0.0) {
-        return flag("amplitude", args.amplitude.to_string(), "give a finite, non-zero step in N");
-    }
-    if !(args.t_end.is_finite() && args.t_end > 0.0) {
-        return flag("t-end", args.t_end.to_string(), "give a positive end time in s");
-    }
-    if !(args.dt.is_finite() && args.dt > 0.0 && args.t_end / args.dt <= 1e7) {
-        return flag("dt", args.dt.to_string(), "give a positive step in s, at most 1e7 steps up to --t-end");
+    args.step.check()?;
+    if args.step.amplitude == 0.0 {
+        return flag("amplitude", "0".into(), "give a non-zero step in N: the figures are relative to it");
     }
     if args.samples > 10_000_000 {
         return flag("samples", args.samples.to_string(), "give at most 10 million samples");
@@ -228,9 +209,9 @@ fn simulate(
     let mut k_fmu = controller.instantiate("controller", false)?;
     let mut g_fmu = plant.instantiate("plant", false)?;
     g_fmu.set(&wiring.parameters, &sample.values)?;
-    k_fmu.initialize(0.0, Some(s.t_end))?;
-    g_fmu.initialize(0.0, Some(s.t_end))?;
-    let n = s.steps();
+    k_fmu.initialize(0.0, Some(s.step.t_end))?;
+    g_fmu.initialize(0.0, Some(s.step.t_end))?;
+    let n = s.step.steps();
     let mut force = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let y = g_fmu.get(wiring.f)?;
@@ -238,12 +219,12 @@ fn simulate(
         if k == n {
             break;
         }
-        let t = k as f64 * s.dt;
-        k_fmu.set(&[wiring.r, wiring.y], &[s.amplitude, y])?;
+        let t = k as f64 * s.step.dt;
+        k_fmu.set(&[wiring.r, wiring.y], &[s.step.amplitude, y])?;
         let u = k_fmu.get(wiring.u)?;
         g_fmu.set(&[wiring.v], &[u])?;
-        k_fmu.step(t, s.dt)?;
-        g_fmu.step(t, s.dt)?;
+        k_fmu.step(t, s.step.dt)?;
+        g_fmu.step(t, s.step.dt)?;
     }
     k_fmu.terminate()?;
     g_fmu.terminate()?;
@@ -270,7 +251,7 @@ fn run_plan(plan: &[Sample], fmus: &Path, s: &Settings) -> Result<Vec<Outcome>, 
     };
     let (controller, plant) = (load("QftController")?, load(s.plant_fmu)?);
     let wiring = Wiring::of(&controller, &plant)?;
-    let times: Vec<f64> = (0..=s.steps()).map(|k| k as f64 * s.dt).collect();
+    let times: Vec<f64> = (0..=s.step.steps()).map(|k| k as f64 * s.step.dt).collect();
     let bar = ProgressBar::new(plan.len() as u64).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} samples, {per_sec}, {eta} left").expect("a valid template"),
     );
@@ -279,7 +260,7 @@ fn run_plan(plan: &[Sample], fmus: &Path, s: &Settings) -> Result<Vec<Outcome>, 
         .progress_with(bar)
         .map(|sample| {
             let force = simulate(&controller, &plant, &wiring, sample, s)?;
-            Ok(StepInfo::of(&times, &force, s.amplitude))
+            Ok(StepInfo::of(&times, &force, s.step.amplitude))
         })
         .collect();
     Ok(outcomes)
@@ -332,9 +313,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
     let (design, actuator) = (design(&args.design)?, actuator(args.plant.as_deref())?);
     let s = Settings {
         plant_fmu: if args.nonlinear { "ActuatorNonlinear" } else { "ActuatorLinear" },
-        amplitude: args.amplitude,
-        t_end: args.t_end,
-        dt: args.dt,
+        step: args.step,
         samples: args.samples,
         seed: args.seed,
         vertices: !args.no_vertices,
@@ -480,9 +459,9 @@ fn campaign_html(plan: &[Sample], outcomes: &[Outcome], s: &Settings, seconds: f
          communication step, plant {}, design {}; {} Latin hypercube samples (seed {}){}. {seconds:.2} s in all.</p>\n",
         plan.len(),
         s.plant_fmu,
-        s.amplitude,
-        s.t_end,
-        s.dt,
+        s.step.amplitude,
+        s.step.t_end,
+        s.step.dt,
         crate::fmudoc::escape(&s.plant),
         crate::fmudoc::escape(&s.design),
         s.samples,

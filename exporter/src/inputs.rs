@@ -90,6 +90,43 @@ impl PlantArgs {
     }
 }
 
+/// The reference step and its sampling, shared by `qft step` and `qft campaign`.
+#[derive(Args, Debug, Clone, Copy, serde::Serialize)]
+pub struct StepArgs {
+    /// Reference step, N.
+    #[arg(long, value_name = "N", default_value_t = 1000.0)]
+    pub amplitude: f64,
+    /// End time, s.
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub t_end: f64,
+    /// Sample interval (the communication step of a co-simulation), s.
+    #[arg(long, value_name = "S", default_value_t = 1e-3)]
+    pub dt: f64,
+}
+
+impl StepArgs {
+    /// Samples after the first: `t_end / dt`, rounded.
+    pub fn steps(&self) -> usize {
+        (self.t_end / self.dt).round() as usize
+    }
+
+    /// Refuses a non-finite step, a sample interval that is not positive, and more than 1e7
+    /// samples, naming the flag.
+    pub fn check(&self) -> Result<(), InputError> {
+        let flag = |flag, value: f64, allowed| Err(InputError::Flag { flag, value: value.to_string(), allowed });
+        if !self.amplitude.is_finite() {
+            return flag("amplitude", self.amplitude, "give a finite force in N");
+        }
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return flag("dt", self.dt, "give a sample interval > 0 s");
+        }
+        if !(self.t_end.is_finite() && self.t_end >= 0.0 && self.t_end / self.dt <= 1e7) {
+            return flag("t-end", self.t_end, "give an end time >= 0 s and at most 1e7 samples");
+        }
+        Ok(())
+    }
+}
+
 /// `--design paper` or a design JSON file.
 pub fn design(spec: &str) -> Result<Design, InputError> {
     Ok(match spec {

@@ -17,7 +17,7 @@ use models::error::{DesignError, NonlinearError};
 use models::nonlinear::{NonlinearActuator, NonlinearParams};
 use models::tf::Tf;
 
-use crate::inputs::{InputError, design};
+use crate::inputs::{InputError, StepArgs, design};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -27,15 +27,8 @@ pub struct Args {
     /// Plant file (TOML); its nominal plant closes the loop. Default: the paper's actuator.
     #[arg(long, value_name = "FILE.toml")]
     plant: Option<std::path::PathBuf>,
-    /// Reference step, N.
-    #[arg(long, value_name = "N", default_value_t = 1000.0)]
-    amplitude: f64,
-    /// End time, s.
-    #[arg(long, value_name = "S", default_value_t = 3.0)]
-    t_end: f64,
-    /// Sample interval, s.
-    #[arg(long, value_name = "S", default_value_t = 1e-3)]
-    dt: f64,
+    #[command(flatten)]
+    step: StepArgs,
     /// Print {"t": [...], "F": [...]} instead of a table.
     #[arg(long)]
     json: bool,
@@ -60,7 +53,7 @@ fn nonlinear_loop(
     plant: &models::actuator::PlantParams,
     args: &Args,
 ) -> Result<(Vec<f64>, Vec<f64>), StepError> {
-    let n = (args.t_end / args.dt).round() as usize;
+    let (n, dt) = (args.step.steps(), args.step.dt);
     let fail = |t: f64| move |source: NonlinearError| StepError::Nonlinear { t, source };
     let mut actuator = NonlinearActuator::new(NonlinearParams::from_linear(plant)).map_err(fail(0.0))?;
     let mut compensator = Compensator::new(
@@ -72,34 +65,23 @@ fn nonlinear_loop(
         0.0,
     )
     .map_err(|e| InputError::Design(DesignError::Lti(e)))?;
-    let r = args.amplitude;
+    let r = args.step.amplitude;
     let (mut times, mut force) = (vec![0.0], vec![actuator.force_deviation()]);
     for k in 0..n {
-        let t = k as f64 * args.dt;
+        let t = k as f64 * dt;
         let y = actuator.force_deviation();
         let u = compensator.output(r, y, t);
-        actuator.step(u, args.dt).map_err(fail(t))?;
-        compensator.step(r, y, t, args.dt).map_err(|e| InputError::Design(DesignError::Lti(e)))?;
-        times.push((k + 1) as f64 * args.dt);
+        actuator.step(u, dt).map_err(fail(t))?;
+        compensator.step(r, y, t, dt).map_err(|e| InputError::Design(DesignError::Lti(e)))?;
+        times.push((k + 1) as f64 * dt);
         force.push(actuator.force_deviation());
     }
     Ok((times, force))
 }
 
-fn flag(flag: &'static str, value: f64, allowed: &'static str) -> InputError {
-    InputError::Flag { flag, value: value.to_string(), allowed }
-}
-
 pub fn run(args: &Args) -> Result<ExitCode, StepError> {
-    if !args.amplitude.is_finite() {
-        return Err(flag("amplitude", args.amplitude, "give a finite force in N").into());
-    }
-    if !(args.dt.is_finite() && args.dt > 0.0) {
-        return Err(flag("dt", args.dt, "give a sample interval > 0 s").into());
-    }
-    if !(args.t_end.is_finite() && args.t_end >= 0.0 && args.t_end / args.dt <= 1e7) {
-        return Err(flag("t-end", args.t_end, "give an end time >= 0 s and at most 1e7 samples").into());
-    }
+    let StepArgs { amplitude, t_end, dt } = args.step;
+    args.step.check()?;
     let d = design(&args.design)?;
     let plant = crate::inputs::actuator(args.plant.as_deref())?.nominal();
     let (times, force) = if args.nonlinear {
@@ -107,16 +89,16 @@ pub fn run(args: &Args) -> Result<ExitCode, StepError> {
     } else {
         let t = plant.tf().series(&d.controller).feedback(&Tf::gain(1.0));
         let ft = d.prefilter.series(&t).to_ss().map_err(|e| InputError::Design(e.into()))?;
-        let (times, y) = ft.step(args.t_end, args.dt).map_err(|e| InputError::Design(e.into()))?;
-        (times, y.iter().map(|v| v * args.amplitude).collect())
+        let (times, y) = ft.step(t_end, dt).map_err(|e| InputError::Design(e.into()))?;
+        (times, y.iter().map(|v| v * amplitude).collect())
     };
     if args.json {
         println!("{}", serde_json::json!({ "t": times, "F": force }));
     } else {
         let plant = if args.nonlinear { "nonlinear actuator, force deviation from F0" } else { "nominal plant" };
-        println!("closed-loop force for a {} N reference step ({plant})", args.amplitude);
+        println!("closed-loop force for a {amplitude} N reference step ({plant})");
         println!("   t s        F N");
-        let every = ((0.1 / args.dt).round() as usize).max(1);
+        let every = ((0.1 / dt).round() as usize).max(1);
         for (t, f) in times.iter().zip(&force).step_by(every) {
             println!("{t:>6.3}  {f:>9.3}");
         }
@@ -129,7 +111,8 @@ mod tests {
     use super::*;
 
     fn args(nonlinear: bool, amplitude: f64) -> Args {
-        Args { design: "paper".into(), plant: None, amplitude, t_end: 3.0, dt: 1e-3, json: true, nonlinear }
+        let step = StepArgs { amplitude, t_end: 3.0, dt: 1e-3 };
+        Args { design: "paper".into(), plant: None, step, json: true, nonlinear }
     }
 
     #[test]
