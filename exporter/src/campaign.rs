@@ -455,15 +455,16 @@ fn worst(plan: &[Sample], outcomes: &[Outcome], n: usize) -> Vec<usize> {
 
 fn campaign_html(plan: &[Sample], outcomes: &[Outcome], s: &Settings, seconds: f64) -> String {
     let mut body = format!(
-        "<h1>Robustness campaign: {} closed-loop step responses</h1>\n<p>{} step of {} N, {} s at a {} s \
-         communication step, plant {}, design {}; {} Latin hypercube samples (seed {}){}. {seconds:.2} s in all.</p>\n",
+        "<h1>Robustness campaign: {} closed-loop step responses</h1>\n<p>QftController.fmu and {}.fmu, a {} N \
+         step, {} s at a {} s communication step; plant box: {}; design: {}; {} Latin hypercube samples (seed \
+         {}){}. {seconds:.2} s in all.</p>\n",
         plan.len(),
         s.plant_fmu,
         s.step.amplitude,
         s.step.t_end,
         s.step.dt,
-        crate::fmudoc::escape(&s.plant),
-        crate::fmudoc::escape(&s.design),
+        if s.plant == "paper" { "the paper's actuator".into() } else { crate::fmudoc::escape(&s.plant) },
+        if s.design == "paper" { "the paper's K and F".into() } else { crate::fmudoc::escape(&s.design) },
         s.samples,
         s.seed,
         if s.vertices { " and the 1024 vertices of the box" } else { "" },
