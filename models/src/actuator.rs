@@ -250,16 +250,21 @@ impl Actuator {
     /// the parameter's SI unit, `min > max`, a nominal outside `[min, max]` and unphysical values
     /// (a mass that is not positive) are errors naming the parameter and field.
     pub fn from_toml_str(text: &str) -> Result<Actuator, PlantError> {
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| PlantError::Syntax { message: e.to_string().trim().to_string() })?;
-        if let Some(name) = table.keys().find(|k| Param::from_name(k).is_err()) {
-            return Err(PlantError::UnknownParameter { name: name.clone(), allowed: Param::names() });
+        // The spanned document, not `toml::Table`: its numbers are still text, so a float that
+        // overflows (`1e400`) or an integer beyond 64 bits is reported at its parameter and field
+        // instead of as a parse error without either.
+        let doc = toml::de::DeTable::parse(text).map_err(|e| syntax_error(text, &e))?;
+        let table = doc.get_ref();
+        if let Some((name, _)) = table.iter().find(|(k, _)| Param::from_name(k.get_ref()).is_err()) {
+            return Err(PlantError::UnknownParameter { name: name.get_ref().to_string(), allowed: Param::names() });
         }
         let mut ranges = [Range { nominal: 0.0, min: 0.0, max: 0.0 }; 10];
         for p in Param::ALL {
             let entry = table.get(p.name()).ok_or(PlantError::MissingParameter { param: p.name().into() })?;
-            let entry = entry.as_table().ok_or(PlantError::NotATable { param: p.name().into() })?;
+            let entry = entry.get_ref().as_table().ok_or_else(|| PlantError::NotATable {
+                param: p.name().into(),
+                found: entry.get_ref().type_str().into(),
+            })?;
             ranges[p.index()] = parse_range(p, entry)?;
         }
         Ok(Actuator { ranges })
@@ -285,33 +290,57 @@ impl Actuator {
     }
 }
 
-fn parse_range(p: Param, entry: &toml::Table) -> Result<Range, PlantError> {
+/// A TOML syntax error as one line: where it is (line and column, counted from 1, the column in
+/// characters) and what is wrong, without the source excerpt `toml`'s `Display` adds.
+fn syntax_error(text: &str, e: &toml::de::Error) -> PlantError {
+    let start = e.span().map_or(0, |s| s.start).min(text.len());
+    let line = text.as_bytes()[..start].iter().filter(|&&b| b == b'\n').count() + 1;
+    // Count characters, not bytes, from the start of the line (continuation bytes do not count).
+    let line_start = text.as_bytes()[..start].iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let column = text.as_bytes()[line_start..start].iter().filter(|&&b| (b & 0xC0) != 0x80).count() + 1;
+    let message = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    PlantError::Syntax { line, column, message }
+}
+
+fn parse_range(p: Param, entry: &toml::de::DeTable) -> Result<Range, PlantError> {
     const KEYS: [&str; 4] = ["nominal", "min", "max", "unit"];
-    if let Some(key) = entry.keys().find(|k| !KEYS.contains(&k.as_str())) {
-        return Err(PlantError::UnknownKey { param: p.name().into(), key: key.clone() });
+    if let Some((key, _)) = entry.iter().find(|(k, _)| !KEYS.contains(&k.get_ref().as_ref())) {
+        return Err(PlantError::UnknownKey { param: p.name().into(), key: key.get_ref().to_string() });
     }
-    let field = |name: &str| -> Result<&toml::Value, PlantError> {
-        entry.get(name).ok_or(PlantError::MissingField { param: p.name().into(), field: name.into() })
+    let field = |name: &str| -> Result<&toml::de::DeValue, PlantError> {
+        entry
+            .get(name)
+            .map(|v| v.get_ref())
+            .ok_or(PlantError::MissingField { param: p.name().into(), field: name.into() })
+    };
+    let wrong_type = |name: &str, expected: String, found: &toml::de::DeValue| PlantError::WrongType {
+        param: p.name().into(),
+        field: name.into(),
+        expected,
+        found: found.type_str().into(),
     };
     let number = |name: &str| -> Result<f64, PlantError> {
+        let bad = |reason: &str, text: &str| PlantError::BadNumber {
+            param: p.name().into(),
+            field: name.into(),
+            text: text.into(),
+            reason: reason.into(),
+        };
         let value = match field(name)? {
-            toml::Value::Float(x) => *x,
-            toml::Value::Integer(i) => *i as f64,
-            _ => {
-                return Err(PlantError::WrongType {
-                    param: p.name().into(),
-                    field: name.into(),
-                    expected: "a number".into(),
-                });
+            // TOML floats are decimal (`1e5`, `1_000.5`, `inf`, `nan`); the parser has dropped the
+            // underscores and checked the syntax, so Rust's parser reads every one of them.
+            toml::de::DeValue::Float(x) => {
+                x.as_str().parse::<f64>().map_err(|_| bad("it is not a decimal number", x.as_str()))?
             }
+            toml::de::DeValue::Integer(i) => i64::from_str_radix(i.as_str(), i.radix()).map_err(|_| {
+                bad("it is beyond the 64-bit integer range; write it as a float such as 1e20", &i.to_string())
+            })? as f64,
+            other => return Err(wrong_type(name, "a number".into(), other)),
         };
         p.check(name, value)
     };
-    let unit = field("unit")?.as_str().ok_or(PlantError::WrongType {
-        param: p.name().into(),
-        field: "unit".into(),
-        expected: format!("the string \"{}\"", p.unit()),
-    })?;
+    let unit = field("unit")?;
+    let unit = unit.as_str().ok_or_else(|| wrong_type("unit", format!("the string \"{}\"", p.unit()), unit))?;
     if unit != p.unit() {
         return Err(PlantError::WrongUnit { param: p.name().into(), found: unit.into(), expected: p.unit().into() });
     }
@@ -452,6 +481,65 @@ mod tests {
         let missing = Actuator::paper().to_toml().replace("[Ao]", "[Ao_removed]");
         assert!(matches!(Actuator::from_toml_str(&missing), Err(PlantError::UnknownParameter { .. })));
         assert!(matches!(Actuator::from_toml_str("[ke"), Err(PlantError::Syntax { .. })));
+    }
+
+    /// The paper's file with the `[param]` table replaced by `param = value` at the top.
+    fn paper_with_value(param: &str, value: &str) -> String {
+        let text = Actuator::paper().to_toml();
+        let start = text.find(&format!("[{param}]")).unwrap();
+        let end = start + text[start..].find("\n\n").unwrap();
+        format!("{param} = {value}\n{}{}", &text[..start], &text[end..])
+    }
+
+    // Regression (fuzzing): a syntax error was toml's multi-line report with the source line
+    // echoed (the whole line, however long); it is one line with the line and column.
+    #[test]
+    fn syntax_errors_are_one_line_with_line_and_column() {
+        let err = Actuator::from_toml_str(&paper_with("ke", "max = 1e5", "max = 1e5\nmax = 2")).unwrap_err();
+        assert_eq!(err, PlantError::Syntax { line: 6, column: 1, message: "duplicate key".into() });
+        assert_eq!(err.to_string(), "plant file is not valid TOML: line 6, column 1: duplicate key");
+        let deep = format!("[ke]\nnominal = {}1{}\n", "[".repeat(100_000), "]".repeat(100_000));
+        let msg = Actuator::from_toml_str(&deep).unwrap_err().to_string();
+        assert!(msg.starts_with("plant file is not valid TOML: line 2, column ") && msg.len() < 200, "{msg}");
+        let err = Actuator::from_toml_str("[ke]\nnominal = é").unwrap_err();
+        assert!(matches!(err, PlantError::Syntax { line: 2, column: 11, .. }), "{err}");
+    }
+
+    // Regression (fuzzing): `1e400` and a 20-digit integer were syntax errors naming no parameter
+    // or field ("floating-point number overflowed", "invalid type: integer ... as i128").
+    #[test]
+    fn numbers_beyond_f64_or_i64_name_the_field() {
+        let err = Actuator::from_toml_str(&paper_with("ke", "max = 1e5", "max = 1e400")).unwrap_err();
+        assert_eq!(err, PlantError::NotFinite { param: "ke".into(), field: "max".into(), value: f64::INFINITY });
+        let err = Actuator::from_toml_str(&paper_with("d", "min = 6e2", "min = 99999999999999999999")).unwrap_err();
+        assert!(
+            matches!(&err, PlantError::BadNumber { param, field, text, .. }
+                if param == "d" && field == "min" && text == "99999999999999999999"),
+            "{err:?}"
+        );
+        assert!(err.to_string().starts_with("parameter `d`: field `min` is 99999999999999999999: "), "{err}");
+        // Hexadecimal integers in range are numbers like any other.
+        let text = paper_with("ma", "nominal = 2e1", "nominal = 0x14");
+        assert_eq!(Actuator::from_toml_str(&text).unwrap().range(Param::Ma).nominal, 20.0);
+    }
+
+    // Regression (fuzzing): a quoted key holding a newline (`"a\nb" = 1`) split the message in two.
+    #[test]
+    fn names_from_the_file_are_shown_on_one_line() {
+        let err = Actuator::from_toml_str(&paper_with("ke", "min = 5e4", "\"a\\nb\" = 5e4")).unwrap_err();
+        assert_eq!(err, PlantError::UnknownKey { param: "ke".into(), key: "a\nb".into() });
+        assert!(err.to_string().contains("unknown key `a\\nb`") && !err.to_string().contains('\n'), "{err}");
+        let err = Actuator::from_toml_str(&paper_with("ke", "unit = \"N/m\"", "unit = \"N/m\\n\"")).unwrap_err();
+        assert!(err.to_string().contains("unit `N/m\\n`"), "{err}");
+    }
+
+    // The type found is named beside the one expected.
+    #[test]
+    fn wrong_types_say_what_was_found() {
+        let err = Actuator::from_toml_str(&paper_with("ke", "min = 5e4", "min = \"5e4\"")).unwrap_err();
+        assert_eq!(err.to_string(), "parameter `ke`: field `min` must be a number, not string");
+        let err = Actuator::from_toml_str(&paper_with_value("tau", "0.035")).unwrap_err();
+        assert_eq!(err, PlantError::NotATable { param: "tau".into(), found: "float".into() });
     }
 
     #[test]

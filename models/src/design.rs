@@ -39,8 +39,11 @@ pub struct Design {
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DesignData {
+    #[serde(deserialize_with = "object")]
     controller: TfData,
+    #[serde(deserialize_with = "object")]
     prefilter: TfData,
+    #[serde(deserialize_with = "object")]
     specs: SpecsData,
 }
 
@@ -48,7 +51,9 @@ struct DesignData {
 #[serde(deny_unknown_fields)]
 struct SpecsData {
     frequencies: Vec<f64>,
+    #[serde(deserialize_with = "object")]
     upper: TfData,
+    #[serde(deserialize_with = "object")]
     lower: TfData,
     m: f64,
 }
@@ -78,18 +83,20 @@ impl Design {
         Design::from_json(&text)
     }
 
-    /// Parses the JSON form shown in the module docs and checks it.
+    /// Parses the JSON form shown in the module docs and checks it. Every error names the JSON
+    /// path of the value at fault (`controller.num`, `specs.frequencies[3]`); a syntax error also
+    /// gives the line and column.
     pub fn from_json(text: &str) -> Result<Design, DesignError> {
-        let data: DesignData =
-            serde_json::from_str(text).map_err(|e| DesignError::Format { message: e.to_string() })?;
-        let controller = Tf::from_data(&data.controller, "controller")?;
+        let mut de = serde_json::Deserializer::from_str(text);
+        let data: DesignData = object(&mut de).and_then(|d| de.end().map(|()| d)).map_err(|e| json_error(text, &e))?;
+        let controller = tf_field(&data.controller, "controller")?;
         controller.check_proper("controller")?;
-        let prefilter = Tf::from_data(&data.prefilter, "prefilter")?;
+        let prefilter = tf_field(&data.prefilter, "prefilter")?;
         prefilter.check_proper("prefilter")?;
         let specs = Specs {
             frequencies: data.specs.frequencies,
-            upper: Tf::from_data(&data.specs.upper, "specs.upper")?,
-            lower: Tf::from_data(&data.specs.lower, "specs.lower")?,
+            upper: tf_field(&data.specs.upper, "specs.upper")?,
+            lower: tf_field(&data.specs.lower, "specs.lower")?,
             m: data.specs.m,
         };
         check_specs(&specs)?;
@@ -118,11 +125,138 @@ fn unit_dc_pair(z: Complex64) -> crate::poly::Poly {
     crate::poly::Poly::new(vec![1.0 / r2, 2.0 * z.re / r2, 1.0])
 }
 
+/// The transfer function at JSON path `field`: neither array empty, neither polynomial zero (a
+/// zero numerator would make the block, or the tracking bound, zero at every frequency).
+fn tf_field(data: &TfData, field: &str) -> Result<Tf, DesignError> {
+    for (coeffs, key) in [(&data.num, "num"), (&data.den, "den")] {
+        let path = format!("{field}.{key}");
+        if coeffs.is_empty() {
+            return Err(DesignError::Empty { field: path, expected: "coefficient, in descending powers of s".into() });
+        }
+        if coeffs.iter().all(|&c| c == 0.0) {
+            return Err(DesignError::ZeroPolynomial { field: path, len: coeffs.len() });
+        }
+    }
+    Ok(Tf::from_data(data, field)?)
+}
+
+/// Reads a `T` only from a JSON object. serde's derived structs also accept an array of the
+/// values in field order (`"controller": [[1], [1]]`), which would bypass the key checks.
+fn object<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<T, D::Error> {
+    struct ObjectOnly<T>(std::marker::PhantomData<T>);
+    impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for ObjectOnly<T> {
+        type Value = T;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("an object")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+            T::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+        }
+    }
+    d.deserialize_map(ObjectOnly(std::marker::PhantomData))
+}
+
+/// A serde_json error with the JSON path of where the parser stopped.
+fn json_error(text: &str, e: &serde_json::Error) -> DesignError {
+    let field = json_path_at(text, e.line(), e.column());
+    // serde_json quotes keys decoded: an escaped newline in an unknown key would break the line.
+    let message = crate::error::one_line(&e.to_string());
+    match e.classify() {
+        serde_json::error::Category::Data => DesignError::Format { field, message },
+        _ => DesignError::Syntax { field, message },
+    }
+}
+
+/// The JSON path (`specs.upper.den[2]`, `specs["odd key"]`) of the value being read at `line`
+/// and `column` (serde_json's position: both from 1, the column in bytes, pointing at the last
+/// byte read), found by scanning the text up to there. The part before the position is what
+/// serde_json has accepted, so the scan only needs to follow strings, brackets, colons and commas.
+/// Empty at the top level or without a position (line 0).
+fn json_path_at(text: &str, line: usize, column: usize) -> String {
+    enum Frame {
+        Object { key: Option<String>, expect_key: bool },
+        // Inside an array serde_json stops on an element (a value it peeks at is not consumed).
+        Array { index: usize },
+    }
+    let bytes = text.as_bytes();
+    if line == 0 {
+        return String::new();
+    }
+    let mut line_start = 0;
+    for _ in 1..line {
+        match bytes[line_start..].iter().position(|&b| b == b'\n') {
+            Some(i) => line_start += i + 1,
+            None => break,
+        }
+    }
+    // To the end of the character the column points into, so that every cut is a char boundary.
+    let mut end = (line_start + column).min(bytes.len());
+    while !text.is_char_boundary(end) {
+        end += 1;
+    }
+    let mut stack: Vec<Frame> = Vec::new();
+    let mut i = 0;
+    while i < end {
+        let b = bytes[i];
+        match b {
+            b'"' => {
+                let start = i + 1;
+                i += 1;
+                while i < end && bytes[i] != b'"' {
+                    i += if bytes[i] == b'\\' { 2 } else { 1 };
+                }
+                if let Some(Frame::Object { key, expect_key }) = stack.last_mut()
+                    && *expect_key
+                {
+                    // As written, cut to 64 characters, control characters escaped (a message is one line).
+                    let mut raw: String = text[start..i.min(end)].chars().take(64).collect();
+                    // A key cut inside an escape would end in a lone `\`, which would escape the
+                    // closing quote of `["key"]`.
+                    if raw.chars().rev().take_while(|&c| c == '\\').count() % 2 == 1 {
+                        raw.pop();
+                    }
+                    *key = Some(crate::error::one_line(&raw));
+                    *expect_key = false;
+                }
+            }
+            b'{' => stack.push(Frame::Object { key: None, expect_key: true }),
+            b'[' => stack.push(Frame::Array { index: 0 }),
+            b'}' | b']' => {
+                stack.pop();
+            }
+            b',' => match stack.last_mut() {
+                Some(Frame::Object { expect_key, .. }) => *expect_key = true,
+                Some(Frame::Array { index }) => *index += 1,
+                None => {}
+            },
+            _ => {}
+        }
+        i += 1;
+    }
+    let mut path = String::new();
+    for frame in &stack {
+        match frame {
+            // `a.b` for a key of letters, digits and `_`, else `["a key"]` (the key as written, its
+            // escapes kept, so `"` is `\"`), so the path reads one way.
+            Frame::Object { key: Some(key), .. }
+                if !key.is_empty() && key.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_') =>
+            {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(key);
+            }
+            Frame::Object { key: Some(key), .. } => path.push_str(&format!("[\"{key}\"]")),
+            Frame::Array { index } => path.push_str(&format!("[{index}]")),
+            _ => {}
+        }
+    }
+    path
+}
+
 fn check_specs(specs: &Specs) -> Result<(), DesignError> {
     if specs.frequencies.is_empty() {
-        return Err(DesignError::Format {
-            message: "`specs.frequencies` is empty; give at least one frequency".into(),
-        });
+        return Err(DesignError::Empty { field: "specs.frequencies".into(), expected: "frequency in rad/s".into() });
     }
     for (i, &w) in specs.frequencies.iter().enumerate() {
         let ascending = i == 0 || w > specs.frequencies[i - 1];
@@ -199,5 +333,102 @@ mod tests {
         // JSON has no NaN; a huge exponent overflows to infinity in serde_json and is refused.
         let text = good.replacen("0.004", "1e999", 1);
         assert!(Design::from_json(&text).is_err());
+    }
+
+    fn paper_value() -> serde_json::Value {
+        serde_json::from_str(&Design::paper().to_json()).unwrap()
+    }
+
+    // Regression (fuzzing): type errors, missing keys inside an object and numbers out of range
+    // named no path ("invalid type: string \"x\", expected f64 at line 67 column 12", "missing
+    // field `den`" without saying whose, "number out of range at line 7 column 11").
+    #[test]
+    fn format_errors_name_the_json_path() {
+        let mut v = paper_value();
+        v["specs"]["m"] = serde_json::json!("x");
+        let err = Design::from_json(&v.to_string()).unwrap_err();
+        assert!(matches!(&err, DesignError::Format { field, .. } if field == "specs.m"), "{err:?}");
+        assert!(err.to_string().starts_with("design file at `specs.m`: invalid type: string \"x\""), "{err}");
+
+        let mut v = paper_value();
+        v["specs"]["upper"].as_object_mut().unwrap().remove("den");
+        let err = Design::from_json(&serde_json::to_string_pretty(&v).unwrap()).unwrap_err();
+        assert!(err.to_string().starts_with("design file at `specs.upper`: missing field `den` at line "), "{err}");
+
+        let mut v = paper_value();
+        v["prefilter"]["num"][2] = serde_json::json!([1.0]);
+        let err = Design::from_json(&v.to_string()).unwrap_err();
+        assert!(matches!(&err, DesignError::Format { field, .. } if field == "prefilter.num[2]"), "{err:?}");
+
+        let text = Design::paper().to_json().replacen("0.004", "1e400", 1);
+        let err = Design::from_json(&text).unwrap_err();
+        assert!(matches!(&err, DesignError::Syntax { field, .. } if field == "controller.num[3]"), "{err:?}");
+        assert!(err.to_string().contains("number out of range at line 7 column 11"), "{err}");
+
+        let err = Design::from_json("{\"controller\": {\"num\": [1], \"den\": [1]}, \"specs\": ").unwrap_err();
+        assert!(matches!(&err, DesignError::Syntax { field, .. } if field == "specs"), "{err:?}");
+        let err = Design::from_json("[]").unwrap_err();
+        assert!(matches!(&err, DesignError::Format { field, .. } if field.is_empty()), "{err:?}");
+    }
+
+    // Regression (fuzzing): an unknown key holding an escaped newline split serde_json's message
+    // in two; keys that are not plain names are quoted in the path.
+    #[test]
+    fn format_errors_are_one_line() {
+        let mut v = paper_value();
+        v["controller"]["\nden"] = serde_json::json!(1.0);
+        let err = Design::from_json(&v.to_string()).unwrap_err();
+        let msg = err.to_string();
+        assert!(!msg.contains('\n') && msg.contains("unknown field `\\nden`"), "{msg}");
+        assert!(matches!(&err, DesignError::Format { field, .. } if field == "controller[\"\\nden\"]"), "{err:?}");
+    }
+
+    // Regression (fuzzing): `"num": []` and an all-zero numerator were accepted as the zero
+    // controller, prefilter or tracking bound; an empty or all-zero denominator was "the denominator
+    // is zero" without the path.
+    #[test]
+    fn empty_and_zero_polynomials_name_the_array() {
+        let refused = |path: &[&str], coeffs: serde_json::Value| {
+            let mut v = paper_value();
+            *path.iter().fold(&mut v, |v, k| &mut v[*k]) = coeffs;
+            Design::from_json(&v.to_string()).unwrap_err()
+        };
+        let err = refused(&["controller", "num"], serde_json::json!([]));
+        assert_eq!(
+            err,
+            DesignError::Empty {
+                field: "controller.num".into(),
+                expected: "coefficient, in descending powers of s".into()
+            }
+        );
+        assert!(err.to_string().starts_with("design file: `controller.num` is empty"), "{err}");
+        let err = refused(&["prefilter", "num"], serde_json::json!([0.0, -0.0]));
+        assert_eq!(err, DesignError::ZeroPolynomial { field: "prefilter.num".into(), len: 2 });
+        let err = refused(&["specs", "lower", "den"], serde_json::json!([0.0]));
+        assert_eq!(err, DesignError::ZeroPolynomial { field: "specs.lower.den".into(), len: 1 });
+        let err = refused(&["specs", "upper", "num"], serde_json::json!([0]));
+        assert_eq!(err, DesignError::ZeroPolynomial { field: "specs.upper.num".into(), len: 1 });
+        let err = refused(&["specs", "frequencies"], serde_json::json!([]));
+        assert!(matches!(&err, DesignError::Empty { field, .. } if field == "specs.frequencies"), "{err:?}");
+        // Leading zeros are dropped, as python-control does.
+        let mut v = paper_value();
+        v["controller"]["den"] = serde_json::json!([0.0, 0.0, 0.0009961538461538463, 0.1371923076923077, 1.0, 0.0]);
+        assert_eq!(Design::from_json(&v.to_string()).unwrap(), Design::paper());
+    }
+
+    // Regression (fuzzing): serde's derived structs read an array of the values in field order,
+    // so `"controller": [[1], [1]]` or a whole file `[{...}, {...}, {...}]` was accepted without
+    // a single key.
+    #[test]
+    fn only_objects_are_read_as_objects() {
+        let mut v = paper_value();
+        v["controller"] = serde_json::json!([[1.0], [1.0]]);
+        let err = Design::from_json(&v.to_string()).unwrap_err();
+        assert!(matches!(&err, DesignError::Format { field, .. } if field == "controller"), "{err:?}");
+        assert!(err.to_string().contains("invalid type: sequence, expected an object"), "{err}");
+        let v = paper_value();
+        let positional = serde_json::json!([v["controller"], v["prefilter"], v["specs"]]);
+        let err = Design::from_json(&positional.to_string()).unwrap_err();
+        assert!(matches!(&err, DesignError::Format { field, .. } if field.is_empty()), "{err:?}");
     }
 }

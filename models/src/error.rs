@@ -33,32 +33,36 @@ pub enum PlantError {
     /// The file could not be read from disk.
     #[error("cannot read plant file {path}: {message}")]
     Io { path: String, message: String },
-    /// The text is not valid TOML.
-    #[error("plant file is not valid TOML: {message}")]
-    Syntax { message: String },
+    /// The text is not valid TOML (including a duplicate key or table); `line` and `column` (in
+    /// characters, both from 1) are where the parser stopped.
+    #[error("plant file is not valid TOML: line {line}, column {column}: {message}")]
+    Syntax { line: usize, column: usize, message: String },
     /// A top-level table names no known parameter.
-    #[error("unknown parameter `{name}`; the parameters are {allowed}")]
+    #[error("unknown parameter `{}`; the parameters are {allowed}", one_line(.name))]
     UnknownParameter { name: String, allowed: String },
     /// A parameter table holds a key other than nominal, min, max, unit.
-    #[error("parameter `{param}`: unknown key `{key}`; the keys are nominal, min, max, unit")]
+    #[error("parameter `{param}`: unknown key `{}`; the keys are nominal, min, max, unit", one_line(.key))]
     UnknownKey { param: String, key: String },
     /// A parameter is absent.
     #[error("parameter `{param}` is missing; add a [{param}] table with nominal, min, max, unit")]
     MissingParameter { param: String },
-    /// A parameter's entry is not a table.
-    #[error("parameter `{param}` must be a table with nominal, min, max, unit")]
-    NotATable { param: String },
+    /// A parameter's entry is not a table (`found` is the TOML type it is).
+    #[error("parameter `{param}` must be a table with nominal, min, max, unit, not {found}")]
+    NotATable { param: String, found: String },
     /// A field of a parameter table is absent.
     #[error("parameter `{param}`: field `{field}` is missing")]
     MissingField { param: String, field: String },
-    /// A field has the wrong TOML type.
-    #[error("parameter `{param}`: field `{field}` must be {expected}")]
-    WrongType { param: String, field: String, expected: String },
+    /// A field has the wrong TOML type (`found` is the type it has).
+    #[error("parameter `{param}`: field `{field}` must be {expected}, not {found}")]
+    WrongType { param: String, field: String, expected: String, found: String },
+    /// A number the model cannot hold: an integer beyond 64 bits (`text` as written).
+    #[error("parameter `{param}`: field `{field}` is {text}: {reason}")]
+    BadNumber { param: String, field: String, text: String, reason: String },
     /// A number is NaN or infinite.
     #[error("parameter `{param}`: field `{field}` is {value}; it must be a finite number")]
     NotFinite { param: String, field: String, value: f64 },
     /// The unit is not the SI unit the model works in.
-    #[error("parameter `{param}`: unit `{found}` is not accepted; write the value in {expected}")]
+    #[error("parameter `{param}`: unit `{}` is not accepted; write the value in {expected}", one_line(.found))]
     WrongUnit { param: String, found: String, expected: String },
     /// `min` is greater than `max`.
     #[error("parameter `{param}`: min {min} is greater than max {max}")]
@@ -83,15 +87,37 @@ pub enum DesignError {
     /// The file could not be read from disk.
     #[error("cannot read design file {path}: {message}")]
     Io { path: String, message: String },
-    /// The text is not valid JSON, or a key is unknown, missing or of the wrong type.
-    #[error("design file: {message}")]
-    Format { message: String },
+    /// The text is not valid JSON (or a number in it overflows); `message` gives the line and
+    /// column, `field` the JSON path the parser had reached (empty at the top level).
+    #[error("design file is not valid JSON{}: {message}", at(.field))]
+    Syntax { field: String, message: String },
+    /// A key is unknown, missing or duplicated, or a value has the wrong type; `field` is the JSON
+    /// path of the value or object at fault (empty for the top level), `message` says what and
+    /// where (line and column).
+    #[error("design file{}: {message}", at(.field))]
+    Format { field: String, message: String },
+    /// An array that must hold values is empty (`expected` says what each value is).
+    #[error("design file: `{field}` is empty; give at least one {expected}")]
+    Empty { field: String, expected: String },
+    /// A polynomial of a transfer function is zero: its `len` coefficients are all 0.
+    #[error("design file: `{field}` is the zero polynomial ({len} coefficient(s), all 0); give a non-zero coefficient")]
+    ZeroPolynomial { field: String, len: usize },
     /// A transfer function of the design is unusable.
     #[error("design file: {0}")]
     Lti(#[from] LtiError),
     /// A spec value is out of its allowed range.
     #[error("design file: `{field}` is {value}; it must be {allowed}")]
     BadSpec { field: String, value: f64, allowed: String },
+}
+
+/// `text` from a file with its control characters escaped (`\n`), so that a message stays one line.
+pub(crate) fn one_line(text: &str) -> String {
+    text.chars().map(|c| if c.is_control() { c.escape_debug().to_string() } else { c.to_string() }).collect()
+}
+
+/// ` at `field`` for a non-empty JSON path, for [`DesignError`]'s messages.
+fn at(field: &str) -> String {
+    if field.is_empty() { String::new() } else { format!(" at `{field}`") }
 }
 
 /// Errors of the nonlinear actuator and of its integrator ([`crate::ode`]).
