@@ -9,6 +9,7 @@ use models::qft::{self, Options, Outcome};
 use models::shaping::Structure;
 use models::tf::Tf;
 
+use crate::fmu::{ExportError, write_error};
 use crate::inputs::{InputError, PlantArgs, design};
 
 #[derive(clap::Args, Debug)]
@@ -39,11 +40,11 @@ pub struct Args {
     json: bool,
 }
 
-fn flag(flag: &'static str, value: impl ToString, allowed: &'static str) -> InputError {
-    InputError::Flag { flag, value: value.to_string(), allowed }
+fn flag(flag: &'static str, value: impl ToString, allowed: &'static str) -> ExportError {
+    InputError::Flag { flag, value: value.to_string(), allowed }.into()
 }
 
-pub fn run(args: &Args) -> Result<ExitCode, InputError> {
+pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
     if !(2..=4).contains(&args.grid) {
         return Err(flag("grid", args.grid, "give 2 to 4 points per parameter (3 is the paper's 3^10 grid)"));
     }
@@ -77,10 +78,7 @@ pub fn run(args: &Args) -> Result<ExitCode, InputError> {
     std::fs::write(&tmp, outcome.design.to_json() + "\n").and_then(|()| std::fs::rename(&tmp, &args.out)).map_err(
         |e| {
             let _ = std::fs::remove_file(&tmp);
-            InputError::Design(models::error::DesignError::Io {
-                path: args.out.display().to_string(),
-                message: e.to_string(),
-            })
+            write_error(&args.out)(e)
         },
     )?;
     if args.json {

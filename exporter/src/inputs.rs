@@ -15,6 +15,12 @@ pub enum InputError {
     Plant(#[from] PlantError),
     #[error(transparent)]
     Design(#[from] DesignError),
+    /// A plant file that was read but does not hold a valid plant: the path, then what is wrong.
+    #[error("{path}: {source}")]
+    PlantFile { path: String, source: Box<PlantError> },
+    /// A design file that was read but does not hold a valid design: the path, then what is wrong.
+    #[error("{path}: {source}")]
+    DesignFile { path: String, source: Box<DesignError> },
     /// A flag value outside its range.
     #[error("--{flag} {value}: {allowed}")]
     Flag { flag: &'static str, value: String, allowed: &'static str },
@@ -36,7 +42,10 @@ pub struct PlantArgs {
 /// `--plant FILE.toml`, or the paper's actuator without it.
 pub fn actuator(plant: Option<&std::path::Path>) -> Result<Actuator, InputError> {
     Ok(match plant {
-        Some(path) => Actuator::from_file(path)?,
+        Some(path) => Actuator::from_file(path).map_err(|e| match e {
+            PlantError::Io { .. } => InputError::Plant(e),
+            source => InputError::PlantFile { path: path.display().to_string(), source: Box::new(source) },
+        })?,
         None => Actuator::paper(),
     })
 }
@@ -131,6 +140,9 @@ impl StepArgs {
 pub fn design(spec: &str) -> Result<Design, InputError> {
     Ok(match spec {
         "paper" => Design::paper(),
-        path => Design::from_file(std::path::Path::new(path))?,
+        path => Design::from_file(std::path::Path::new(path)).map_err(|e| match e {
+            DesignError::Io { .. } => InputError::Design(e),
+            source => InputError::DesignFile { path: path.to_string(), source: Box::new(source) },
+        })?,
     })
 }
