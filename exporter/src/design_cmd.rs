@@ -147,7 +147,11 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
     );
     s += &tf_text("  K", &o.design.controller);
     s += &roots_text(&o.design.controller);
-    s += &format!("prefilter (order {}):\n", o.prefilter_order);
+    s += &format!(
+        "prefilter (order {}, in a band of {:.0}% of the allowed tracking spread):\n",
+        o.prefilter_order,
+        100.0 * o.reserve
+    );
     s += &tf_text("  F", &o.design.prefilter);
     s += &roots_text(&o.design.prefilter);
     let corrections: Vec<String> = o.corrections.iter().map(|(w, k)| format!("{w:.3} rad/s ({k:?})")).collect();
@@ -219,6 +223,7 @@ fn summary_json(o: &Outcome, out: &std::path::Path) -> serde_json::Value {
         "corrections": o.corrections.iter().map(|(w, k)| serde_json::json!({"w": w, "bound": k})).collect::<Vec<_>>(),
         "dense_band_excess_db": o.dense_band_excess_db,
         "dense_band_frequency": o.dense_band_frequency,
+        "reserve": o.reserve,
         "analysis": o.analysis,
         "timings": o.timings,
     })

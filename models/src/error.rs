@@ -215,3 +215,18 @@ pub enum QftDesignError {
     #[error("the design fails the final check: {bound} at {frequency} rad/s is {value}, limit {limit}")]
     Verification { frequency: f64, bound: crate::bounds::BoundKind, value: f64, limit: f64 },
 }
+
+impl QftDesignError {
+    /// True for the failures of loop shaping (no structure meets the bounds, every candidate is
+    /// nominally unstable, the correction does not converge, a tracking bound is empty): the ones
+    /// a smaller prefilter reserve may cure.
+    pub fn is_shaping_failure(&self) -> bool {
+        match self {
+            QftDesignError::StructureInfeasible { .. }
+            | QftDesignError::NominallyUnstable { .. }
+            | QftDesignError::NotConverged { .. } => true,
+            QftDesignError::EmptyBound { bound, .. } => *bound == crate::bounds::BoundKind::Tracking,
+            _ => false,
+        }
+    }
+}

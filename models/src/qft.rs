@@ -21,6 +21,11 @@
 //! 6. **Verify**: the full analysis of `K` and `F` (tracking, `|F T|` within the bounds, `M` on
 //!    the dense grid, closed-loop poles of every plant), and `|F T|` within the bounds on the dense
 //!    tracking grid; a design that misses any spec is an error, never a result.
+//!
+//! Where no loop can be shaped (steps 3-4 fail), the whole design is tried again with half and
+//! then a quarter of the reserve ([`RESERVE_STEPS`]): a plant with a wider uncertainty may be
+//! served by a loop that takes more of the allowed spread, if the prefilter still fits in the
+//! band that is left. The outcome says which reserve it was made with.
 
 use std::time::Instant;
 
@@ -132,6 +137,8 @@ pub struct Outcome {
     /// tracking grid, and where.
     pub dense_band_excess_db: f64,
     pub dense_band_frequency: f64,
+    /// The reserve the design was made with ([`RESERVE_STEPS`]).
+    pub reserve: f64,
     pub timings: Timings,
     pub plants: usize,
 }
@@ -238,13 +245,38 @@ fn dense_violation(
         .map(|(w, excess)| (w, BoundKind::Tracking, excess))
 }
 
-/// Designs `K` and `F` for `actuator` to meet `specs`.
+/// The reserves tried in turn, as fractions of [`Options::reserve`], when the loop cannot be
+/// shaped with the one asked for. A smaller reserve asks less of the loop (more of the allowed
+/// spread for `|T|`) and leaves the prefilter a narrower band; the final check is the same.
+pub const RESERVE_STEPS: [f64; 3] = [1.0, 0.5, 0.25];
+
+/// Designs `K` and `F` for `actuator` to meet `specs`: with `o.reserve`, and where no loop can be
+/// shaped with it, with the smaller reserves of [`RESERVE_STEPS`]; the error of the last attempt
+/// when none gives a design. The timings add up every attempt.
 pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
     check_options(specs, o)?;
     if !o.structure.is_proper() {
         return Err(QftDesignError::ImproperStructure { structure: o.structure.name() });
     }
     let mut time = Timings::default();
+    let mut last = None;
+    for factor in RESERVE_STEPS {
+        let attempt = Options { reserve: o.reserve * factor, ..o.clone() };
+        match design_with_reserve(actuator, specs, &attempt, &mut time) {
+            Err(e) if e.is_shaping_failure() => last = Some(e),
+            result => return result,
+        }
+    }
+    Err(last.expect("RESERVE_STEPS is not empty"))
+}
+
+/// [`design`] with `o.reserve` alone, adding the time of each stage to `time`.
+fn design_with_reserve(
+    actuator: &Actuator,
+    specs: &Specs,
+    o: &Options,
+    time: &mut Timings,
+) -> Result<Outcome, QftDesignError> {
     let clock = Instant::now();
     let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
     let nominal = actuator.nominal();
@@ -364,7 +396,8 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
         analysis,
         dense_band_excess_db,
         dense_band_frequency,
-        timings: time,
+        reserve: o.reserve,
+        timings: *time,
         plants: plants.len(),
     })
 }

@@ -111,6 +111,18 @@ fn a_stiffer_fluid_gets_a_design_that_meets_every_spec() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn a_wider_valve_gain_uncertainty_gets_a_design_with_a_smaller_prefilter_reserve() {
+    // ksp 0.00105..0.00135 m/V (+-12.5%, the paper's +-8.3%): the loop cannot be shaped while
+    // leaving the prefilter 20% of the allowed spread, but can with 10%.
+    let dir = scratch("valve");
+    let plant = dir.join("valve.toml");
+    std::fs::write(&plant, plant_with("ksp", 0.0012, 0.00105, 0.00135)).unwrap();
+    let (summary, _) = design_and_verify(&dir, Some(&plant), &[]);
+    assert_eq!(summary["reserve"], 0.1, "{summary}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Runs `qft` expecting exit status `code`, one message line containing every one of `needles`,
 /// no panic, and no design file written.
 fn refused(args: &[&str], code: i32, needles: &[&str], out: &Path) {
@@ -139,8 +151,8 @@ fn infeasible_specs_exit_1_naming_the_frequency_and_the_bound() {
     let path = dir.join("narrow.json");
     std::fs::write(&path, specs.to_string()).unwrap();
     refused(&["design", "--specs", path.to_str().unwrap(), "--out", o], 1, &["at 0.01 rad/s", "robust tracking"], &out);
-    // A wider valve uncertainty (ksp 0.0009..0.0015 m/V) is beyond the PDD2 structure with one
-    // lead/lag: refused, and no design file written.
+    // A valve gain uncertainty of +-25% (ksp 0.0009..0.0015 m/V) is beyond the PDD2 structure with
+    // one lead/lag at every prefilter reserve: refused, and no design file written.
     let plant = dir.join("valve.toml");
     std::fs::write(&plant, plant_with("ksp", 0.0012, 0.0009, 0.0015)).unwrap();
     refused(
