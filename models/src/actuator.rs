@@ -3,7 +3,7 @@
 //! ```text
 //! G(s) = ksp/(tau s + 1) * Ks ke (Ai + Ao) / ((Kp + C s)(ma s^2 + d s + ke) + (Ai^2 + Ao^2) s)
 //! ```
-//! Voltage `V` [V] in, contact force `F` [N] out. [`Actuator`] is the uncertainty box (Table 1,
+//! Voltage `V` (V) in, contact force `F` (N) out. [`Actuator`] is the uncertainty box (Table 1,
 //! SI units), [`PlantParams`] one point in it, [`grid`] a Cartesian plant set.
 
 use std::fmt::Write as _;
