@@ -96,7 +96,7 @@ mod tests {
         let scaled: Vec<f64> = y.iter().map(|y| -1000.0 * y).collect();
         let info = StepInfo::of(&t, &scaled, -1000.0);
         assert_eq!((info.rise_time, info.settling_time, info.overshoot_pct), (unit.rise_time, unit.settling_time, 0.0));
-        assert!((info.steady_state_error - 1000.0 * unit.steady_state_error * -1.0).abs() < 1e-9);
+        assert!((info.steady_state_error + 1000.0 * unit.steady_state_error).abs() < 1e-9);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Instance life cycles of the exported FMUs, for running under valgrind
 //! (`tests/tests/fmu_memory.rs` does): for each unpacked FMU given on the command line, `CYCLES`
-//! times: instantiate (logging on every other cycle), set up, initialise, `STEPS` steps of 1 ms
-//! with a new input each step, get an FMU state, serialize it, deserialize it, restore it, free
+//! times: instantiate (logging on every other cycle), set parameters (the reference source's
+//! sine: it has no inputs), set up, initialise, `STEPS` steps of 1 ms with a new input each step, get an FMU state, serialize it, deserialize it, restore it, free
 //! both states, refuse a corrupted buffer, terminate, free; and once per cycle a refused
 //! instantiation (wrong GUID), so the error paths run too.
 //!
@@ -43,18 +43,29 @@ fn main() {
 /// The cycles of the module documentation on one FMU; returns the sum of the outputs read.
 fn run(fmu: &Fmu, cycles: usize, steps: usize) -> f64 {
     let h = 1e-3;
-    // Plants: input V, output F. The controller: inputs r and y, output u.
-    let (inputs, output) =
-        if fmu.has("V") { (vec![fmu.vr("V")], fmu.vr("F")) } else { (vec![fmu.vr("r"), fmu.vr("y")], fmu.vr("u")) };
+    // Plants: input V, output F. The controller: inputs r and y, output u. The reference
+    // source: no inputs, output r, a sine set by its parameters.
+    let (inputs, output, parameters) = if fmu.has("V") {
+        (vec![fmu.vr("V")], fmu.vr("F"), (vec![], vec![]))
+    } else if fmu.has("y") {
+        (vec![fmu.vr("r"), fmu.vr("y")], fmu.vr("u"), (vec![], vec![]))
+    } else {
+        (vec![], fmu.vr("r"), (vec![fmu.vr("sine_amplitude"), fmu.vr("sine_frequency")], vec![50.0, 20.0]))
+    };
     let mut checksum = 0.0;
     for cycle in 0..cycles {
         assert!(fmu.instantiate_with("wrong-guid", "{00000000-0000-0000-0000-000000000000}", true).is_err());
         let mut instance = fmu.instantiate(&format!("cycle-{cycle}"), cycle % 2 == 0).unwrap_or_else(|e| panic!("{e}"));
+        instance.set(&parameters.0, &parameters.1);
         instance.initialize(0.0, None);
         let mut t = 0.0;
         for k in 0..steps {
             let x = (k as f64 * 0.05).sin();
-            let values: Vec<f64> = if inputs.len() == 1 { vec![0.5 + 0.2 * x] } else { vec![1000.0, 900.0 + 50.0 * x] };
+            let values: Vec<f64> = match inputs.len() {
+                0 => vec![],
+                1 => vec![0.5 + 0.2 * x],
+                _ => vec![1000.0, 900.0 + 50.0 * x],
+            };
             instance.set(&inputs, &values);
             instance.step(t, h);
             t += h;

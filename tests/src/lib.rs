@@ -47,15 +47,19 @@ pub fn floats(v: &serde_json::Value) -> Vec<f64> {
     v.as_array().expect("an array").iter().map(|x| x.as_f64().expect("a number")).collect()
 }
 
-/// The model identifiers of the three FMUs `qft export fmu` writes.
+/// The model identifiers of the plant and controller FMUs `qft export fmu` writes (the closed
+/// loop's three; [`ALL_FMUS`] adds the reference source).
 pub const FMUS: [&str; 3] = ["ActuatorLinear", "ActuatorNonlinear", "QftController"];
+
+/// Every FMU `qft export fmu` writes: [`FMUS`] and the reference source `ForceReference`.
+pub const ALL_FMUS: [&str; 4] = ["ActuatorLinear", "ActuatorNonlinear", "QftController", "ForceReference"];
 
 /// The cargo target folder: `CARGO_TARGET_DIR` if set, else `target/` in the workspace.
 pub fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root().join("target"))
 }
 
-/// A folder that holds the three FMUs (`<name>.fmu`, see [`FMUS`]) with the paper's design,
+/// A folder that holds the four FMUs (`<name>.fmu`, see [`ALL_FMUS`]) with the paper's design,
 /// written by `qft export fmu --out` once per test process into a fresh temporary folder (which
 /// builds the release cdylibs first, so the FMUs never carry a stale binary).
 pub fn fmu_dir() -> &'static Path {
@@ -67,7 +71,7 @@ pub fn fmu_dir() -> &'static Path {
         std::fs::create_dir_all(&dir).expect("temporary folder");
         let out = qft(&["export", "fmu", "--design", "paper", "--out", dir.to_str().expect("UTF-8 temp path")]);
         assert!(out.status.success(), "qft export fmu failed: {}", String::from_utf8_lossy(&out.stderr));
-        for name in FMUS {
+        for name in ALL_FMUS {
             assert!(dir.join(format!("{name}.fmu")).is_file(), "qft export fmu wrote no {name}.fmu");
         }
         dir
@@ -87,7 +91,7 @@ fn remove_stale_fmu_dirs() {
     }
 }
 
-/// The path of the exported FMU `name` (one of [`FMUS`]).
+/// The path of the exported FMU `name` (one of [`ALL_FMUS`]).
 pub fn fmu_path(name: &str) -> PathBuf {
     fmu_dir().join(format!("{name}.fmu"))
 }

@@ -1,11 +1,12 @@
 //! Memory and isolation of the exported FMUs, through the C ABI as a tool uses it (`dlopen` of the
 //! binary inside the unpacked FMU, see `tests/examples/support/mod.rs`):
 //!
-//! - 10,000 instance life cycles of each FMU leave the resident memory flat: less than
-//!   [`RSS_BOUND`] growth between cycle 100 and cycle 10,100;
+//! - 10,000 instance life cycles of each of the four FMUs leave the resident memory flat: less
+//!   than [`RSS_BOUND`] growth between cycle 100 and cycle 10,100;
 //! - two instances stepped alternately give bit for bit what each gives alone;
 //! - `fmu_cycles` (instantiate / set up / initialise / steps / FMU state get, serialize,
-//!   deserialize, free / free) under valgrind: no byte definitely lost, no invalid read or write.
+//!   deserialize, free / free) on all four under valgrind memcheck: no byte definitely lost, an
+//!   ERROR SUMMARY of 0 errors, no invalid read or write.
 
 #[path = "../examples/support/mod.rs"]
 mod support;
@@ -14,7 +15,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
-use e2e::{FMUS, fmu_path, root, target_dir};
+use e2e::{ALL_FMUS, fmu_path, root, target_dir};
 use support::{Fmu, unpack};
 
 /// Allowed growth of the resident set over 10,000 cycles, after 100 warm-up cycles.
@@ -29,23 +30,25 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// The three FMUs unpacked once per process: `(model identifier, folder)`.
+/// The four FMUs unpacked once per process: `(model identifier, folder)`.
 fn unpacked() -> &'static [(String, PathBuf)] {
     static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
     DIRS.get_or_init(|| {
         let base = e2e::fmu_dir().join("unpacked");
-        FMUS.iter().map(|name| (name.to_string(), unpack(&fmu_path(name), &base.join(name)))).collect()
+        ALL_FMUS.iter().map(|name| (name.to_string(), unpack(&fmu_path(name), &base.join(name)))).collect()
     })
 }
 
 fn unpacked_dir(name: &str) -> PathBuf {
-    unpacked().iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of FMUS")
+    unpacked().iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
 }
 
-/// One life cycle: instantiate, set up, initialise, ten 1 ms steps with inputs, save, serialize,
-/// deserialize and free FMU states, terminate, free.
-fn cycle(fmu: &Fmu, inputs: &[u32], values: &[f64], output: u32, k: usize) -> f64 {
+/// One life cycle: instantiate, set parameters, set up, initialise, ten 1 ms steps with inputs,
+/// save, serialize, deserialize and free FMU states, terminate, free.
+fn cycle(fmu: &Fmu, io: &Io, k: usize) -> f64 {
+    let (inputs, values, output) = (&io.inputs, &io.values, io.output);
     let mut instance = fmu.instantiate(&format!("cycle-{k}"), false).unwrap_or_else(|e| panic!("cycle {k}: {e}"));
+    instance.set(&io.parameters.0, &io.parameters.1);
     instance.initialize(0.0, Some(1.0));
     let mut t = 0.0;
     let mut sum = 0.0;
@@ -65,12 +68,29 @@ fn cycle(fmu: &Fmu, inputs: &[u32], values: &[f64], output: u32, k: usize) -> f6
     sum
 }
 
-/// Inputs with values that move the model, and the output to read.
-fn io(fmu: &Fmu) -> (Vec<u32>, Vec<f64>, u32) {
+/// Inputs with values that move the model, parameters set before initialization, the output.
+struct Io {
+    inputs: Vec<u32>,
+    values: Vec<f64>,
+    parameters: (Vec<u32>, Vec<f64>),
+    output: u32,
+}
+
+fn io(fmu: &Fmu) -> Io {
+    let none = (vec![], vec![]);
     if fmu.has("V") {
-        (vec![fmu.vr("V")], vec![0.5], fmu.vr("F"))
+        Io { inputs: vec![fmu.vr("V")], values: vec![0.5], parameters: none, output: fmu.vr("F") }
+    } else if fmu.has("y") {
+        Io {
+            inputs: vec![fmu.vr("r"), fmu.vr("y")],
+            values: vec![1000.0, 200.0],
+            parameters: none,
+            output: fmu.vr("u"),
+        }
     } else {
-        (vec![fmu.vr("r"), fmu.vr("y")], vec![1000.0, 200.0], fmu.vr("u"))
+        // The reference source has no inputs: a sine on its step, so the output moves each step.
+        let parameters = (vec![fmu.vr("sine_amplitude"), fmu.vr("sine_frequency")], vec![50.0, 20.0]);
+        Io { inputs: vec![], values: vec![], parameters, output: fmu.vr("r") }
     }
 }
 
@@ -80,16 +100,16 @@ fn ten_thousand_life_cycles_keep_the_resident_memory_flat() {
     let mut failures = Vec::new();
     for (name, dir) in unpacked() {
         let fmu = Fmu::load(dir);
-        let (inputs, values, output) = io(&fmu);
-        let first = cycle(&fmu, &inputs, &values, output, 0);
+        let io = io(&fmu);
+        let first = cycle(&fmu, &io, 0);
         for k in 1..WARM_UP {
-            assert_eq!(cycle(&fmu, &inputs, &values, output, k), first, "{name}: cycle {k} differs from cycle 0");
+            assert_eq!(cycle(&fmu, &io, k), first, "{name}: cycle {k} differs from cycle 0");
         }
         let before = support::resident_bytes();
         let mut peak = before;
         let started = std::time::Instant::now();
         for k in WARM_UP..WARM_UP + CYCLES {
-            let sum = cycle(&fmu, &inputs, &values, output, k);
+            let sum = cycle(&fmu, &io, k);
             assert_eq!(sum, first, "{name}: cycle {k} differs from cycle 0");
             if k % 500 == 0 {
                 peak = peak.max(support::resident_bytes());
@@ -119,17 +139,22 @@ fn ten_thousand_life_cycles_keep_the_resident_memory_flat() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// Instance i's parameters, set before initialization: `(value references, values)`.
+type Parameters<'a> = &'a dyn Fn(usize) -> (Vec<u32>, Vec<f64>);
+
 /// Runs `steps` 1 ms steps of `n` instances of one FMU, interleaved (instance 0, 1, ..., 0, 1, ...)
 /// when `interleaved`, else one instance after the other; `input(i, k)` is instance i's input
-/// vector at step k. Returns each instance's outputs after every step.
+/// vector at step k, `parameters(i)` its parameters. Returns each instance's outputs after every
+/// step.
 fn run_instances(
     fmu: &Fmu,
     n: usize,
     steps: usize,
     interleaved: bool,
     input: &dyn Fn(usize, usize) -> Vec<f64>,
+    parameters: Parameters,
 ) -> Vec<Vec<f64>> {
-    let (inputs, _, output) = io(fmu);
+    let Io { inputs, output, .. } = io(fmu);
     let mut outputs = vec![Vec::with_capacity(steps); n];
     let step = |instance: &mut support::Instance, i: usize, k: usize, out: &mut Vec<f64>| {
         instance.set(&inputs, &input(i, k));
@@ -138,7 +163,9 @@ fn run_instances(
     };
     if interleaved {
         let mut instances: Vec<_> = (0..n).map(|i| fmu.instantiate(&format!("together-{i}"), false).unwrap()).collect();
-        for instance in &mut instances {
+        for (i, instance) in instances.iter_mut().enumerate() {
+            let (vrs, values) = parameters(i);
+            instance.set(&vrs, &values);
             instance.initialize(0.0, None);
         }
         for k in 0..steps {
@@ -149,6 +176,8 @@ fn run_instances(
     } else {
         for (i, out) in outputs.iter_mut().enumerate() {
             let mut instance = fmu.instantiate(&format!("alone-{i}"), false).unwrap();
+            let (vrs, values) = parameters(i);
+            instance.set(&vrs, &values);
             instance.initialize(0.0, None);
             for k in 0..steps {
                 step(&mut instance, i, k, out);
@@ -158,12 +187,12 @@ fn run_instances(
     outputs
 }
 
-fn alternate_equals_alone(name: &str, input: &dyn Fn(usize, usize) -> Vec<f64>) {
+fn alternate_equals_alone(name: &str, input: &dyn Fn(usize, usize) -> Vec<f64>, parameters: Parameters) {
     let _serial = serial();
     let fmu = Fmu::load(&unpacked_dir(name));
     let steps = 1000;
-    let together = run_instances(&fmu, 2, steps, true, input);
-    let alone = run_instances(&fmu, 2, steps, false, input);
+    let together = run_instances(&fmu, 2, steps, true, input, parameters);
+    let alone = run_instances(&fmu, 2, steps, false, input, parameters);
     assert_ne!(together[0], together[1], "{name}: the two instances had different inputs; their outputs must differ");
     for i in 0..2 {
         for k in 0..steps {
@@ -180,26 +209,63 @@ fn alternate_equals_alone(name: &str, input: &dyn Fn(usize, usize) -> Vec<f64>) 
 #[test]
 fn two_actuator_linear_instances_stepped_alternately_equal_each_alone() {
     // Instance 0: a sine; instance 1: a step then a ramp.
-    alternate_equals_alone("ActuatorLinear", &|i, k| {
-        let t = k as f64 * 1e-3;
-        vec![if i == 0 { 0.4 * (20.0 * t).sin() } else { 0.2 + 0.5 * t }]
-    });
+    alternate_equals_alone(
+        "ActuatorLinear",
+        &|i, k| {
+            let t = k as f64 * 1e-3;
+            vec![if i == 0 { 0.4 * (20.0 * t).sin() } else { 0.2 + 0.5 * t }]
+        },
+        &no_parameters,
+    );
 }
 
 #[test]
 fn two_actuator_nonlinear_instances_stepped_alternately_equal_each_alone() {
-    alternate_equals_alone("ActuatorNonlinear", &|i, k| {
-        let t = k as f64 * 1e-3;
-        vec![if i == 0 { 0.4 * (20.0 * t).sin() } else { 0.2 + 0.5 * t }]
-    });
+    alternate_equals_alone(
+        "ActuatorNonlinear",
+        &|i, k| {
+            let t = k as f64 * 1e-3;
+            vec![if i == 0 { 0.4 * (20.0 * t).sin() } else { 0.2 + 0.5 * t }]
+        },
+        &no_parameters,
+    );
 }
 
 #[test]
 fn two_controller_instances_stepped_alternately_equal_each_alone() {
-    alternate_equals_alone("QftController", &|i, k| {
-        let t = k as f64 * 1e-3;
-        if i == 0 { vec![1000.0, 800.0 * (1.0 - (-5.0 * t).exp())] } else { vec![300.0, 50.0 * (10.0 * t).sin()] }
-    });
+    alternate_equals_alone(
+        "QftController",
+        &|i, k| {
+            let t = k as f64 * 1e-3;
+            if i == 0 { vec![1000.0, 800.0 * (1.0 - (-5.0 * t).exp())] } else { vec![300.0, 50.0 * (10.0 * t).sin()] }
+        },
+        &no_parameters,
+    );
+}
+
+fn no_parameters(_: usize) -> (Vec<u32>, Vec<f64>) {
+    (vec![], vec![])
+}
+
+#[test]
+fn two_force_reference_instances_stepped_alternately_equal_each_alone() {
+    // No inputs: the two instances differ by their parameters (a sine, a ramp and a multi-step).
+    let fmu = Fmu::load(&unpacked_dir("ForceReference"));
+    let vr = |n: &str| fmu.vr(n);
+    let sine = (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![80.0, 3.0]);
+    let ramp = (
+        vec![
+            vr("step_height"),
+            vr("ramp_slope"),
+            vr("ramp_start"),
+            vr("ramp_end"),
+            vr("steps_time[1]"),
+            vr("steps_height[1]"),
+        ],
+        vec![0.0, 500.0, 0.1, 0.6, 0.8, -200.0],
+    );
+    drop(fmu);
+    alternate_equals_alone("ForceReference", &|_, _| vec![], &|i| if i == 0 { sine.clone() } else { ramp.clone() });
 }
 
 /// The valgrind summary numbers the test checks.
@@ -293,13 +359,11 @@ fn fmu_life_cycles_under_valgrind_lose_nothing_and_touch_no_invalid_memory() {
     println!("valgrind fmu_cycles ({:.1} s): {summary:?}\n{}", elapsed.as_secs_f64(), tail.join("\n"));
     println!("{stdout}");
     assert!(status.success(), "valgrind fmu_cycles exited with {status}; valgrind log:\n{text}");
-    assert_eq!(stdout.lines().count(), FMUS.len(), "one line per FMU from fmu_cycles");
-    assert_eq!(summary.errors, Some(0), "valgrind errors; log:\n{text}");
-    assert!(
-        summary.all_freed || summary.definitely_lost_bytes == Some(0),
-        "definitely lost bytes: {:?}; log:\n{text}",
-        summary.definitely_lost_bytes
-    );
+    assert_eq!(stdout.lines().count(), ALL_FMUS.len(), "one line per FMU from fmu_cycles");
+    // The three checks, each on its own: a log without the summary lines fails them too.
+    assert_eq!(summary.errors, Some(0), "valgrind's ERROR SUMMARY is not 0 errors; log:\n{text}");
+    let lost = if summary.all_freed { Some(0) } else { summary.definitely_lost_bytes };
+    assert_eq!(lost, Some(0), "definitely lost bytes (none is 'All heap blocks were freed'); log:\n{text}");
     assert_eq!((summary.invalid_reads, summary.invalid_writes), (0, 0), "invalid reads/writes; log:\n{text}");
 }
 

@@ -16,7 +16,7 @@ use fmi_sys::fmi2::{
 };
 
 use super::info::ModelInfo;
-use super::instance::{Instance, Logged, Logger, Model, Status};
+use super::instance::{Category, Instance, Logged, Logger, Model, Status};
 
 /// What a cdylib provides: the model for a GUID and resource folder, or why there is none.
 pub type Factory = fn(guid: &str, resources: Option<&std::path::Path>) -> Result<(ModelInfo, Box<dyn Model>), String>;
@@ -311,34 +311,67 @@ pub unsafe fn unsupported(c: fmi2Component, function: &'static str) -> fmi2Statu
     }
 }
 
+/// The type of the value a `fmi2Get*Status` function writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StatusValue {
+    Status,
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
 /// `fmi2GetStatus` and friends. The only answers: the last successful time (`fmi2GetRealStatus`)
-/// and `fmi2Terminated` = false (`fmi2GetBooleanStatus`); other kinds are `fmi2Discard`.
+/// and `fmi2Terminated` = false (`fmi2GetBooleanStatus`); other kinds are `fmi2Discard` (nothing
+/// is pending and no step was discarded), with a warning. An unknown kind or a null `value` is
+/// an invalid argument: `fmi2Error`, with a message.
 ///
 /// # Safety
-/// `value` is null or points to writable memory of the kind's type.
+/// `value` is null or points to writable memory of the type `which` names.
 pub unsafe fn get_status(
     c: fmi2Component,
     function: &str,
     kind: fmi2StatusKind,
-    real: *mut fmi2Real,
-    boolean: *mut fmi2Boolean,
+    which: StatusValue,
+    value: *mut std::ffi::c_void,
 ) -> fmi2Status {
-    let mut answered = false;
-    // SAFETY: `c` per the contract, the out pointers checked for null.
+    use fmi_sys::fmi2::{
+        fmi2StatusKind_fmi2DoStepStatus as DO_STEP, fmi2StatusKind_fmi2LastSuccessfulTime as LAST_TIME,
+        fmi2StatusKind_fmi2PendingStatus as PENDING, fmi2StatusKind_fmi2Terminated as TERMINATED,
+    };
+    let mut discarded = false;
+    // SAFETY: `c` per the contract, `value` checked for null and of the type `which` names.
     let status = unsafe {
         with_instance(c, |i| {
             let t = i.last_successful_time(function)?;
-            if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2LastSuccessfulTime && !real.is_null() {
-                *real = t;
-                answered = true;
-            } else if kind == fmi_sys::fmi2::fmi2StatusKind_fmi2Terminated && !boolean.is_null() {
-                *boolean = 0;
-                answered = true;
+            let name = match kind {
+                DO_STEP => "fmi2DoStepStatus",
+                PENDING => "fmi2PendingStatus",
+                LAST_TIME => "fmi2LastSuccessfulTime",
+                TERMINATED => "fmi2Terminated",
+                _ => {
+                    return i.fail(&format!(
+                        "{function}: unknown fmi2StatusKind {kind}; the kinds are 0 (fmi2DoStepStatus) to 3 \
+                         (fmi2Terminated)"
+                    ));
+                }
+            };
+            if value.is_null() {
+                return i.fail(&format!("{function}: value is null"));
+            }
+            match (which, kind) {
+                (StatusValue::Real, LAST_TIME) => *(value as *mut fmi2Real) = t,
+                (StatusValue::Boolean, TERMINATED) => *(value as *mut fmi2Boolean) = 0,
+                _ => {
+                    let why = "steps never run asynchronously and never end early";
+                    i.log(Category::Warning, &format!("{function}: no {name} to give: {why}"));
+                    discarded = true;
+                }
             }
             Ok(())
         })
     };
-    if status == OK && !answered { DISCARD } else { status }
+    if status == OK && discarded { DISCARD } else { status }
 }
 
 /// `fmi2GetFMUstate`: a new handle in `*state`, or the saved state behind an existing one updated.
@@ -394,7 +427,7 @@ pub unsafe fn serialized_size(c: fmi2Component, state: fmi2FMUstate, size: *mut 
             if size.is_null() {
                 return i.fail("fmi2SerializedFMUstateSize: size is null");
             }
-            *size = i.serialize_fmu_state(state as u64)?.len();
+            *size = i.serialize_fmu_state(state as u64, "fmi2SerializedFMUstateSize")?.len();
             Ok(())
         })
     }
@@ -406,7 +439,7 @@ pub unsafe fn serialize(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2B
     // SAFETY: `c` per the contract, `bytes` checked for null and its length against `size`.
     unsafe {
         with_instance(c, |i| {
-            let data = i.serialize_fmu_state(state as u64)?;
+            let data = i.serialize_fmu_state(state as u64, "fmi2SerializeFMUstate")?;
             if bytes.is_null() || size < data.len() {
                 return i.fail(&format!("fmi2SerializeFMUstate: buffer of {size} bytes, {} needed", data.len()));
             }
@@ -416,6 +449,10 @@ pub unsafe fn serialize(c: fmi2Component, state: fmi2FMUstate, bytes: *mut fmi2B
     }
 }
 
+/// `fmi2DeSerializeFMUstate`: a new handle in `*state` when it is null, else the saved state
+/// behind the handle in `*state` overwritten (as `fmi2GetFMUstate` does); a handle this instance
+/// did not create is refused.
+///
 /// # Safety
 /// `bytes` is null or holds `size` readable bytes; `state` is null or writable.
 pub unsafe fn deserialize(
@@ -431,11 +468,8 @@ pub unsafe fn deserialize(
                 return i.fail("fmi2DeSerializeFMUstate: serializedState or FMUstate is null");
             }
             let data = std::slice::from_raw_parts(bytes as *const u8, size);
-            let handle = i.deserialize_fmu_state(data)?;
-            if !(*state).is_null() {
-                let _ = i.free_fmu_state(*state as u64);
-            }
-            *state = handle as fmi2FMUstate;
+            let into = (!(*state).is_null()).then(|| *state as u64);
+            *state = i.deserialize_fmu_state_into(data, into)? as fmi2FMUstate;
             Ok(())
         })
     }
@@ -670,9 +704,9 @@ macro_rules! export_fmi2 {
             pub unsafe extern "C" fn fmi2GetStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
-                _v: *mut fmi2Status,
+                v: *mut fmi2Status,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, "fmi2GetStatus", k, std::ptr::null_mut(), std::ptr::null_mut()) }
+                unsafe { a::get_status(c, "fmi2GetStatus", k, a::StatusValue::Status, v as *mut std::ffi::c_void) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetRealStatus(
@@ -680,15 +714,17 @@ macro_rules! export_fmi2 {
                 k: fmi2StatusKind,
                 v: *mut fmi2Real,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, "fmi2GetRealStatus", k, v, std::ptr::null_mut()) }
+                unsafe { a::get_status(c, "fmi2GetRealStatus", k, a::StatusValue::Real, v as *mut std::ffi::c_void) }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetIntegerStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
-                _v: *mut fmi2Integer,
+                v: *mut fmi2Integer,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, "fmi2GetIntegerStatus", k, std::ptr::null_mut(), std::ptr::null_mut()) }
+                unsafe {
+                    a::get_status(c, "fmi2GetIntegerStatus", k, a::StatusValue::Integer, v as *mut std::ffi::c_void)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
@@ -696,15 +732,19 @@ macro_rules! export_fmi2 {
                 k: fmi2StatusKind,
                 v: *mut fmi2Boolean,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, "fmi2GetBooleanStatus", k, std::ptr::null_mut(), v) }
+                unsafe {
+                    a::get_status(c, "fmi2GetBooleanStatus", k, a::StatusValue::Boolean, v as *mut std::ffi::c_void)
+                }
             }
             #[unsafe(no_mangle)]
             pub unsafe extern "C" fn fmi2GetStringStatus(
                 c: fmi2Component,
                 k: fmi2StatusKind,
-                _v: *mut fmi2String,
+                v: *mut fmi2String,
             ) -> fmi2Status {
-                unsafe { a::get_status(c, "fmi2GetStringStatus", k, std::ptr::null_mut(), std::ptr::null_mut()) }
+                unsafe {
+                    a::get_status(c, "fmi2GetStringStatus", k, a::StatusValue::String, v as *mut std::ffi::c_void)
+                }
             }
         }
     };

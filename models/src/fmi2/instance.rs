@@ -19,6 +19,12 @@ pub trait Model: Send {
     fn update_outputs(&mut self, values: &mut [f64]);
     /// Advances from `t` to `t + h` with the inputs held, then updates the outputs.
     fn do_step(&mut self, values: &mut [f64], t: f64, h: f64) -> Result<(), String>;
+    /// Refuses, before anything moves, a step size `h` the model cannot take at all (a step too
+    /// long to integrate exactly, for instance): the step is then an invalid argument, and the
+    /// instance stays as it was. Any `h` by default.
+    fn check_step(&self, _h: f64) -> Result<(), String> {
+        Ok(())
+    }
     /// The model's internal state (not the variables) as numbers, for FMU state save/restore.
     fn state(&self) -> Vec<f64>;
     /// Restores what [`Model::state`] returned; fails on a vector of the wrong length.
@@ -361,6 +367,9 @@ impl Instance {
         if let Some(stop) = self.stop_time.filter(|&stop| t + h > stop + tolerance) {
             return self.fail(&format!("fmi2DoStep: the step to t = {} passes stopTime = {stop}", t + h));
         }
+        if let Err(e) = self.model.check_step(h) {
+            return self.fail(&format!("fmi2DoStep: {e}"));
+        }
         let result = self.model.do_step(&mut self.values, self.time, h).and_then(|()| self.check_outputs());
         match result {
             Ok(()) => {
@@ -434,8 +443,14 @@ impl Instance {
         // Before initialization the model is not built yet: the variables are the whole state,
         // and exitInitializationMode builds the model from them.
         let built = !matches!(s.state, State::Instantiated | State::InitializationMode);
-        if built && self.model.initialize(&s.values, s.time).and_then(|()| self.model.set_state(&s.model)).is_err() {
-            return self.fail(&format!("{function}: the saved state does not fit this model"));
+        if built {
+            let previous = self.model.state();
+            if let Err(e) = self.model.initialize(&s.values, s.time).and_then(|()| self.model.set_state(&s.model)) {
+                // The refused state may have rebuilt the model halfway: put back the one the
+                // instance had, so that a refused call changes nothing.
+                self.rebuild(&previous);
+                return self.fail(&format!("{function}: the saved state does not fit this model: {e}"));
+            }
         }
         self.time = s.time;
         self.state = s.state;
@@ -443,6 +458,22 @@ impl Instance {
         self.outputs_stale = true;
         self.log(Category::Events, &format!("restored FMU state at t = {}", s.time));
         Ok(())
+    }
+
+    /// Builds the model again from the instance's variables and time and sets its state back to
+    /// `previous` (what [`Model::state`] gave before a refused restore). Before initialization
+    /// there is nothing to keep: the next read or exitInitializationMode builds the model anew.
+    /// A model that cannot be put back leaves the instance in error.
+    fn rebuild(&mut self, previous: &[f64]) {
+        self.outputs_stale = true;
+        if matches!(self.state, State::Instantiated | State::InitializationMode) {
+            return;
+        }
+        let back = self.model.initialize(&self.values, self.time).and_then(|()| self.model.set_state(previous));
+        if let Err(e) = back {
+            self.state = State::Error;
+            self.log(Category::Error, &format!("the model could not be put back as it was ({e}); reset the instance"));
+        }
     }
 
     pub fn free_fmu_state(&mut self, handle: u64) -> Logged<()> {
@@ -455,10 +486,12 @@ impl Instance {
 
     /// The byte form of a saved state: magic and version, a hash of the GUID (so a buffer of
     /// another FMU is refused), the lengths, the numbers, and an FNV checksum of all before it.
-    pub fn serialize_fmu_state(&self, handle: u64) -> Logged<Vec<u8>> {
-        self.check(Call::FmuState, "fmi2SerializeFMUstate")?;
+    /// `function` is the FMI call asking (`fmi2SerializedFMUstateSize` or `fmi2SerializeFMUstate`),
+    /// for the messages.
+    pub fn serialize_fmu_state(&self, handle: u64, function: &str) -> Logged<Vec<u8>> {
+        self.check(Call::FmuState, function)?;
         let Some(s) = self.snapshots.get(&handle) else {
-            return self.fail(&format!("fmi2SerializeFMUstate: FMU state {handle} was not created by this instance"));
+            return self.fail(&format!("{function}: FMU state {handle} was not created by this instance"));
         };
         let mut b = Vec::with_capacity(64 + 8 * (s.values.len() + s.model.len()));
         b.extend_from_slice(SNAPSHOT_MAGIC);
@@ -476,13 +509,27 @@ impl Instance {
 
     /// Reads what [`Instance::serialize_fmu_state`] wrote into a new saved state.
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Logged<u64> {
+        self.deserialize_fmu_state_into(bytes, None)
+    }
+
+    /// Reads what [`Instance::serialize_fmu_state`] wrote into the saved state `into` (which must
+    /// exist: a host passing a handle it did not get is refused, not trusted), or a new one.
+    pub fn deserialize_fmu_state_into(&mut self, bytes: &[u8], into: Option<u64>) -> Logged<u64> {
         self.check(Call::FmuState, "fmi2DeSerializeFMUstate")?;
+        if let Some(h) = into.filter(|h| !self.snapshots.contains_key(h)) {
+            return self.fail(&format!(
+                "fmi2DeSerializeFMUstate: *FMUstate = {h} was not created by this instance; pass a null \
+                 fmi2FMUstate for a new one"
+            ));
+        }
         let snapshot = match self.parse_snapshot(bytes) {
             Ok(s) => s,
             Err(why) => return self.fail(&format!("fmi2DeSerializeFMUstate: refused: {why}")),
         };
-        let handle = self.next_snapshot;
-        self.next_snapshot += 1;
+        let handle = into.unwrap_or_else(|| {
+            self.next_snapshot += 1;
+            self.next_snapshot - 1
+        });
         self.snapshots.insert(handle, snapshot);
         Ok(handle)
     }
@@ -499,7 +546,8 @@ impl Instance {
         if u64::from_le_bytes(b[8..16].try_into().expect("8 bytes")) != self.guid_hash() {
             return Err(format!("the buffer was saved by another FMU (not {})", self.info.guid()));
         }
-        let state = code_state(b[16]).ok_or("unknown FMI state code")?;
+        // No saved state is fatal: fmi2GetFMUstate is refused there.
+        let state = code_state(b[16]).filter(|&s| s != State::Fatal).ok_or("unknown FMI state code")?;
         let nv = u32::from_le_bytes(b[17..21].try_into().expect("4 bytes")) as usize;
         let nm = u32::from_le_bytes(b[21..25].try_into().expect("4 bytes")) as usize;
         if nv != self.values.len() || body.len() != HEAD + 8 * (1 + nv + nm) {
@@ -507,7 +555,19 @@ impl Instance {
         }
         let numbers: Vec<f64> =
             body[HEAD..].chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
-        Ok(Snapshot { time: numbers[0], state, values: numbers[1..1 + nv].to_vec(), model: numbers[1 + nv..].to_vec() })
+        // What no call could have set: a time that is not a number, an input or parameter that
+        // fmi2SetReal would refuse (outputs may be anything: a diverged model's state is saved).
+        if !numbers[0].is_finite() {
+            return Err(format!("the time {} is not a finite number", numbers[0]));
+        }
+        let values = &numbers[1..1 + nv];
+        for (var, &x) in self.info.variables.iter().zip(values) {
+            let settable = matches!(var.causality, Causality::Input | Causality::Parameter);
+            if settable && (!x.is_finite() || var.min.is_some_and(|m| x < m) || var.max.is_some_and(|m| x > m)) {
+                return Err(format!("`{}` = {x} is not a value it can have", var.name));
+            }
+        }
+        Ok(Snapshot { time: numbers[0], state, values: values.to_vec(), model: numbers[1 + nv..].to_vec() })
     }
 
     fn guid_hash(&self) -> u64 {
@@ -665,7 +725,7 @@ mod tests {
         let first = run(&mut i, 50);
         i.set_fmu_state(saved).unwrap();
         assert_eq!(run(&mut i, 50), first);
-        let bytes = i.serialize_fmu_state(saved).unwrap();
+        let bytes = i.serialize_fmu_state(saved, "fmi2SerializeFMUstate").unwrap();
         let restored = i.deserialize_fmu_state(&bytes).unwrap();
         i.set_fmu_state(restored).unwrap();
         assert_eq!(run(&mut i, 50), first);

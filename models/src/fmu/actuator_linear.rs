@@ -68,6 +68,14 @@ impl Model for ActuatorLinear {
         Ok(())
     }
 
+    /// Each step integrates exactly over `h`: refuse one too long for that.
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        match &self.stepper {
+            Some(s) => super::check_norm_step(super::one_norm(&s.system().a), h, "communicationStepSize"),
+            None => Ok(()),
+        }
+    }
+
     fn state(&self) -> Vec<f64> {
         self.stepper.as_ref().map(|s| s.state().to_vec()).unwrap_or_default()
     }

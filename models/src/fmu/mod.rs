@@ -23,6 +23,32 @@ use crate::design::Design;
 use crate::fmi2::info::{ModelInfo, Variable};
 use crate::fmi2::instance::Model;
 
+/// The largest `||A||_1 h` for which a model integrates exactly over a step of `h` seconds
+/// (`exp(A h)` by scaling and squaring). Beyond it the matrix powers the algorithm takes overflow
+/// to infinity and its number of squarings with them: the call would never return. At 1e15 the
+/// powers stay below 1e150 and about 50 squarings suffice; the paper's plant (1-norm 7.2e5)
+/// allows steps up to 1e9 s, far beyond any meaningful communication step.
+const MAX_NORM_STEP: f64 = 1e15;
+
+/// The 1-norm (largest absolute column sum) of `a`; NaN if an entry is.
+fn one_norm(a: &nalgebra::DMatrix<f64>) -> f64 {
+    a.column_iter()
+        .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, |m, s| if s.is_nan() || s > m { s } else { m })
+}
+
+/// Refuses a step (or sample time) `h` too long to integrate exactly for a state matrix of
+/// 1-norm `norm` (see [`MAX_NORM_STEP`]); `what` names `h` for the message.
+fn check_norm_step(norm: f64, h: f64, what: &str) -> Result<(), String> {
+    if norm * h <= MAX_NORM_STEP {
+        return Ok(());
+    }
+    Err(format!(
+        "{what} = {h} s is too long to integrate exactly (the state matrix has 1-norm {norm:e}; norm times step \
+         must stay below {MAX_NORM_STEP:e}): take shorter steps"
+    ))
+}
+
 /// Reads `resources/<file>` of an unpacked FMU.
 fn read_resource(folder: Option<&Path>, file: &str) -> Result<String, String> {
     let folder = folder.ok_or(format!("no resource location given; this FMU needs resources/{file}"))?;

@@ -77,6 +77,10 @@ pub struct QftController {
     lengths: [usize; 4],
     /// The time the instance is at (the compensator needs it in sampled mode).
     t0: f64,
+    /// A bound on the 1-norm of the compensator's state matrix (of F and K in series), for
+    /// [`super::check_norm_step`].
+    norm: f64,
+    ts: f64,
 }
 
 impl QftController {
@@ -94,7 +98,13 @@ impl QftController {
 
     /// Binds the model to its description (the coefficient array lengths).
     pub fn for_design(design: &Design) -> QftController {
-        QftController { compensator: None, lengths: coefficient_arrays(design).map(|a| a.len()), t0: 0.0 }
+        QftController {
+            compensator: None,
+            lengths: coefficient_arrays(design).map(|a| a.len()),
+            t0: 0.0,
+            norm: 0.0,
+            ts: 0.0,
+        }
     }
 }
 
@@ -105,6 +115,20 @@ impl Model for QftController {
             return Err(format!("u_min = {u_min} V must be below u_max = {u_max} V"));
         }
         let (k, f) = self.tfs(values)?;
+        // The series connection's state matrix is [[Fa, 0], [Kb Fc, Ka]]: its 1-norm is at most
+        // the sum of the blocks'. Coefficients that make it overflow can never be stepped.
+        let (fs, ks) = (f.to_ss().map_err(|e| e.to_string())?, k.to_ss().map_err(|e| e.to_string())?);
+        let n = super::one_norm;
+        let norm = n(&fs.a) + n(&ks.a) + n(&ks.b) * n(&fs.c);
+        if !norm.is_finite() {
+            return Err("the coefficients K_num, K_den, F_num, F_den give a state matrix too large to integrate \
+                        (its norm overflows): scale them"
+                .into());
+        }
+        if ts > 0.0 {
+            super::check_norm_step(norm, ts, "Ts")?;
+        }
+        (self.norm, self.ts) = (norm, ts);
         self.t0 = t;
         let c = Compensator::new(&k, &f, u_min, u_max, ts, t).map_err(|e| e.to_string())?;
         self.compensator = Some(c);
@@ -123,6 +147,12 @@ impl Model for QftController {
         self.t0 = t + h;
         values[U] = c.output(values[R], values[Y], self.t0);
         Ok(())
+    }
+
+    /// Continuous, every step integrates exactly over `h`: refuse one too long for that (sampled,
+    /// `Ts` was checked at initialization).
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        if self.ts == 0.0 { super::check_norm_step(self.norm, h, "communicationStepSize") } else { Ok(()) }
     }
 
     /// The compensator's state followed by the current time.
