@@ -1,11 +1,12 @@
 //! A minimal FMI 2.0 co-simulation host over the C ABI: what a tool does with an FMU.
 //!
 //! [`unpack`] the archive, [`Fmu::load`] the unpacked folder (it reads the GUID, the model
-//! identifier and the value references from `modelDescription.xml` and `dlopen`s
-//! `binaries/linux64/<modelIdentifier>.so`), then [`Fmu::instantiate`] with the GUID and the
-//! resource location `file://<unpacked>/resources`. No part of it comes from the FMUs' own
-//! crates, so `qft campaign` and the end-to-end tests drive the exported binaries exactly as
-//! fmpy or any other importer would.
+//! identifier and the variables from `modelDescription.xml`, `dlopen`s
+//! `binaries/linux64/<modelIdentifier>.so` and looks up every FMI 2.0 co-simulation function,
+//! [`Api`]), then [`Fmu::instantiate`] with the GUID and the resource location
+//! `file://<unpacked>/resources`. No part of it comes from the FMUs' own crates, so `qft
+//! campaign` and the end-to-end tests (memory, valgrind, threads, the C ABI fuzz suite, the
+//! benchmark) drive the exported binaries exactly as fmpy or any other importer would.
 //!
 //! ```no_run
 //! use exporter::host::{Fmu, unpack};
@@ -91,6 +92,52 @@ struct Sink {
     lines: Mutex<Vec<String>>,
 }
 
+/// The `fmi2CallbackFunctions` of one instance (a logger into a buffer of lines, `calloc` and
+/// `free`), with what the logger collected. [`Fmu::instantiate`] makes one for each instance; a
+/// caller that calls `fmi2Instantiate` itself (through [`Api`]) can give it one too.
+pub struct Callbacks {
+    functions: Box<CallbackFunctions>,
+    sink: Box<Sink>,
+}
+
+impl Default for Callbacks {
+    fn default() -> Callbacks {
+        Callbacks::new()
+    }
+}
+
+impl Callbacks {
+    pub fn new() -> Callbacks {
+        let sink = Box::new(Sink::default());
+        let functions = Box::new(CallbackFunctions {
+            logger: Some(log_to_sink),
+            allocate_memory: Some(libc::calloc),
+            free_memory: Some(libc::free),
+            step_finished: None,
+            component_environment: &*sink as *const Sink as *mut c_void,
+        });
+        Callbacks { functions, sink }
+    }
+
+    /// The same callbacks with a null `logger`.
+    pub fn without_logger() -> Callbacks {
+        let mut callbacks = Callbacks::new();
+        callbacks.functions.logger = None;
+        callbacks
+    }
+
+    /// The `const fmi2CallbackFunctions*` to pass to `fmi2Instantiate`: valid as long as `self`
+    /// lives (and it must outlive the instance).
+    pub fn as_ptr(&self) -> *const c_void {
+        &*self.functions as *const CallbackFunctions as *const c_void
+    }
+
+    /// What the logger has received so far, one line a message.
+    pub fn log(&self) -> String {
+        self.sink.lines.lock().unwrap_or_else(|e| e.into_inner()).join("\n")
+    }
+}
+
 unsafe extern "C" fn log_to_sink(
     env: *mut c_void,
     name: *const c_char,
@@ -113,33 +160,67 @@ unsafe extern "C" fn log_to_sink(
     }
 }
 
-/// The FMI 2.0 co-simulation functions of one binary, looked up by name.
+/// `fmi2Boolean`: 0 false, anything else true.
+pub type Boolean = c_int;
+/// `fmi2StatusKind`: `fmi2DoStepStatus` 0, `fmi2PendingStatus` 1, `fmi2LastSuccessfulTime` 2,
+/// `fmi2Terminated` 3.
+pub type StatusKind = c_int;
+
+/// Every FMI 2.0 co-simulation function of one binary (all of `fmi2Functions.h` but the
+/// model-exchange ones), looked up by name, with the C signatures of `fmi2FunctionTypes.h`.
+/// The wrappers of [`Instance`] call them; a caller that needs to pass what they never would
+/// (null pointers, foreign handles, calls in the wrong state) calls them directly.
 #[derive(Clone, Copy)]
 pub struct Api {
+    pub get_types_platform: unsafe extern "C" fn() -> *const c_char,
+    pub get_version: unsafe extern "C" fn() -> *const c_char,
+    pub set_debug_logging: unsafe extern "C" fn(Component, Boolean, usize, *const *const c_char) -> Status,
     pub instantiate: unsafe extern "C" fn(
         *const c_char,
         c_int,
         *const c_char,
         *const c_char,
         *const c_void,
-        c_int,
-        c_int,
+        Boolean,
+        Boolean,
     ) -> Component,
     pub free_instance: unsafe extern "C" fn(Component),
-    pub setup_experiment: unsafe extern "C" fn(Component, c_int, f64, f64, c_int, f64) -> Status,
+    pub setup_experiment: unsafe extern "C" fn(Component, Boolean, f64, f64, Boolean, f64) -> Status,
     pub enter_initialization_mode: unsafe extern "C" fn(Component) -> Status,
     pub exit_initialization_mode: unsafe extern "C" fn(Component) -> Status,
     pub terminate: unsafe extern "C" fn(Component) -> Status,
     pub reset: unsafe extern "C" fn(Component) -> Status,
     pub get_real: unsafe extern "C" fn(Component, *const Vr, usize, *mut f64) -> Status,
+    pub get_integer: unsafe extern "C" fn(Component, *const Vr, usize, *mut c_int) -> Status,
+    pub get_boolean: unsafe extern "C" fn(Component, *const Vr, usize, *mut Boolean) -> Status,
+    pub get_string: unsafe extern "C" fn(Component, *const Vr, usize, *mut *const c_char) -> Status,
     pub set_real: unsafe extern "C" fn(Component, *const Vr, usize, *const f64) -> Status,
-    pub do_step: unsafe extern "C" fn(Component, f64, f64, c_int) -> Status,
+    pub set_integer: unsafe extern "C" fn(Component, *const Vr, usize, *const c_int) -> Status,
+    pub set_boolean: unsafe extern "C" fn(Component, *const Vr, usize, *const Boolean) -> Status,
+    pub set_string: unsafe extern "C" fn(Component, *const Vr, usize, *const *const c_char) -> Status,
     pub get_fmu_state: unsafe extern "C" fn(Component, *mut FmuState) -> Status,
     pub set_fmu_state: unsafe extern "C" fn(Component, FmuState) -> Status,
     pub free_fmu_state: unsafe extern "C" fn(Component, *mut FmuState) -> Status,
     pub serialized_fmu_state_size: unsafe extern "C" fn(Component, FmuState, *mut usize) -> Status,
     pub serialize_fmu_state: unsafe extern "C" fn(Component, FmuState, *mut u8, usize) -> Status,
     pub deserialize_fmu_state: unsafe extern "C" fn(Component, *const u8, usize, *mut FmuState) -> Status,
+    /// (unknown value references, n, known value references, n, seed, sensitivity).
+    pub get_directional_derivative:
+        unsafe extern "C" fn(Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> Status,
+    /// (value references, n, orders, values).
+    pub set_real_input_derivatives:
+        unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *const f64) -> Status,
+    /// (value references, n, orders, values).
+    pub get_real_output_derivatives:
+        unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *mut f64) -> Status,
+    /// (current communication point, step size, noSetFMUStatePriorToCurrentPoint).
+    pub do_step: unsafe extern "C" fn(Component, f64, f64, Boolean) -> Status,
+    pub cancel_step: unsafe extern "C" fn(Component) -> Status,
+    pub get_status: unsafe extern "C" fn(Component, StatusKind, *mut Status) -> Status,
+    pub get_real_status: unsafe extern "C" fn(Component, StatusKind, *mut f64) -> Status,
+    pub get_integer_status: unsafe extern "C" fn(Component, StatusKind, *mut c_int) -> Status,
+    pub get_boolean_status: unsafe extern "C" fn(Component, StatusKind, *mut Boolean) -> Status,
+    pub get_string_status: unsafe extern "C" fn(Component, StatusKind, *mut *const c_char) -> Status,
 }
 
 /// Unpacks the FMU archive `fmu` into `dest` (created; emptied first) and returns `dest`.
@@ -167,21 +248,52 @@ pub fn file_uri(path: &Path) -> String {
     uri
 }
 
+/// One `ScalarVariable` of `modelDescription.xml`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub vr: Vr,
+    /// `causality`: `parameter`, `calculatedParameter`, `input`, `output`, `local` (the
+    /// standard's default when the attribute is absent) or `independent`.
+    pub causality: String,
+    /// `variability`: `constant`, `fixed`, `tunable`, `discrete` or `continuous` (the default).
+    pub variability: String,
+    /// The attributes of its `Real` element; `None` for a variable of another type.
+    pub real: Option<Real>,
+}
+
+/// What the host keeps of a `Real` type element.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Real {
+    pub start: Option<f64>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
 /// What the host needs from `modelDescription.xml`.
 struct Description {
     guid: String,
     model_identifier: String,
-    vrs: HashMap<String, Vr>,
+    /// In document order.
+    variables: Vec<Variable>,
 }
 
-/// Reads the GUID, the co-simulation model identifier and every variable's value reference.
+/// Reads the GUID, the co-simulation model identifier and every variable: name, value reference,
+/// causality, variability and, for a Real, start, min and max.
 fn read_description(xml: &str) -> Result<Description, String> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(xml);
-    let (mut guid, mut model_identifier, mut vrs) = (None, None, HashMap::new());
+    let (mut guid, mut model_identifier, mut variables) = (None, None, Vec::<Variable>::new());
+    // Inside a `<ScalarVariable>` (not an empty one): its type element belongs to the last variable.
+    let mut in_variable = false;
     loop {
-        let e = match reader.read_event().map_err(|e| format!("malformed XML: {e}"))? {
-            Event::Start(e) | Event::Empty(e) => e,
+        let (e, empty) = match reader.read_event().map_err(|e| format!("malformed XML: {e}"))? {
+            Event::Start(e) => (e, false),
+            Event::Empty(e) => (e, true),
+            Event::End(e) if e.name().as_ref() == "ScalarVariable" => {
+                in_variable = false;
+                continue;
+            }
             Event::Eof => break,
             _ => continue,
         };
@@ -203,7 +315,24 @@ fn read_description(xml: &str) -> Result<Description, String> {
                 let vr = attribute("valueReference")?
                     .and_then(|v| v.parse().ok())
                     .ok_or_else(|| format!("variable `{name}`: no valid valueReference"))?;
-                vrs.insert(name, vr);
+                let causality = attribute("causality")?.unwrap_or_else(|| "local".into());
+                let variability = attribute("variability")?.unwrap_or_else(|| "continuous".into());
+                variables.push(Variable { name, vr, causality, variability, real: None });
+                in_variable = !empty;
+            }
+            "Real" if in_variable => {
+                let variable = variables.last_mut().expect("in a variable");
+                let number = |key: &str| -> Result<Option<f64>, String> {
+                    attribute(key)?
+                        .map(|v| {
+                            v.trim()
+                                .parse()
+                                .map_err(|_| format!("variable `{}`: {key} `{v}` is not a number", variable.name))
+                        })
+                        .transpose()
+                };
+                let real = Real { start: number("start")?, min: number("min")?, max: number("max")? };
+                variable.real = Some(real);
             }
             _ => {}
         }
@@ -211,7 +340,7 @@ fn read_description(xml: &str) -> Result<Description, String> {
     Ok(Description {
         guid: guid.ok_or("fmiModelDescription has no guid")?,
         model_identifier: model_identifier.ok_or("no CoSimulation element with a modelIdentifier")?,
-        vrs,
+        variables,
     })
 }
 
@@ -223,7 +352,10 @@ pub struct Fmu {
     pub dir: PathBuf,
     /// `file://<dir>/resources`.
     pub resources: String,
-    vrs: HashMap<String, Vr>,
+    /// In the order of `modelDescription.xml`.
+    variables: Vec<Variable>,
+    /// The index in `variables` of each name.
+    by_name: HashMap<String, usize>,
     pub api: Api,
     // Dropped last: the function pointers in `api` point into it.
     _library: libloading::Library,
@@ -250,6 +382,9 @@ impl Fmu {
             };
         }
         let api = Api {
+            get_types_platform: symbol!("fmi2GetTypesPlatform"),
+            get_version: symbol!("fmi2GetVersion"),
+            set_debug_logging: symbol!("fmi2SetDebugLogging"),
             instantiate: symbol!("fmi2Instantiate"),
             free_instance: symbol!("fmi2FreeInstance"),
             setup_experiment: symbol!("fmi2SetupExperiment"),
@@ -258,38 +393,66 @@ impl Fmu {
             terminate: symbol!("fmi2Terminate"),
             reset: symbol!("fmi2Reset"),
             get_real: symbol!("fmi2GetReal"),
+            get_integer: symbol!("fmi2GetInteger"),
+            get_boolean: symbol!("fmi2GetBoolean"),
+            get_string: symbol!("fmi2GetString"),
             set_real: symbol!("fmi2SetReal"),
-            do_step: symbol!("fmi2DoStep"),
+            set_integer: symbol!("fmi2SetInteger"),
+            set_boolean: symbol!("fmi2SetBoolean"),
+            set_string: symbol!("fmi2SetString"),
             get_fmu_state: symbol!("fmi2GetFMUstate"),
             set_fmu_state: symbol!("fmi2SetFMUstate"),
             free_fmu_state: symbol!("fmi2FreeFMUstate"),
             serialized_fmu_state_size: symbol!("fmi2SerializedFMUstateSize"),
             serialize_fmu_state: symbol!("fmi2SerializeFMUstate"),
             deserialize_fmu_state: symbol!("fmi2DeSerializeFMUstate"),
+            get_directional_derivative: symbol!("fmi2GetDirectionalDerivative"),
+            set_real_input_derivatives: symbol!("fmi2SetRealInputDerivatives"),
+            get_real_output_derivatives: symbol!("fmi2GetRealOutputDerivatives"),
+            do_step: symbol!("fmi2DoStep"),
+            cancel_step: symbol!("fmi2CancelStep"),
+            get_status: symbol!("fmi2GetStatus"),
+            get_real_status: symbol!("fmi2GetRealStatus"),
+            get_integer_status: symbol!("fmi2GetIntegerStatus"),
+            get_boolean_status: symbol!("fmi2GetBooleanStatus"),
+            get_string_status: symbol!("fmi2GetStringStatus"),
         };
         let resources = file_uri(&dir.join("resources"));
+        // A name declared twice: the last declaration counts.
+        let by_name = d.variables.iter().enumerate().map(|(i, v)| (v.name.clone(), i)).collect();
         Ok(Fmu {
             model_identifier: d.model_identifier,
             guid: d.guid,
             dir,
             resources,
-            vrs: d.vrs,
+            variables: d.variables,
+            by_name,
             api,
             _library: library,
         })
     }
 
+    /// Every variable, in the order of `modelDescription.xml`.
+    pub fn variables(&self) -> &[Variable] {
+        &self.variables
+    }
+
+    /// The variable `name`.
+    pub fn variable(&self, name: &str) -> Result<&Variable, HostError> {
+        self.by_name
+            .get(name)
+            .map(|&i| &self.variables[i])
+            .ok_or_else(|| HostError::NoVariable { model: self.model_identifier.clone(), name: name.into() })
+    }
+
     /// The value reference of the variable `name`.
     pub fn vr(&self, name: &str) -> Result<Vr, HostError> {
-        self.vrs
-            .get(name)
-            .copied()
-            .ok_or_else(|| HostError::NoVariable { model: self.model_identifier.clone(), name: name.into() })
+        self.variable(name).map(|v| v.vr)
     }
 
     /// Whether the FMU has a variable called `name`.
     pub fn has(&self, name: &str) -> bool {
-        self.vrs.contains_key(name)
+        self.by_name.contains_key(name)
     }
 
     /// `fmi2Instantiate` (co-simulation, not visible) with this FMU's GUID and resources.
@@ -299,14 +462,7 @@ impl Fmu {
 
     /// `fmi2Instantiate` with the given GUID.
     pub fn instantiate_with(&self, name: &str, guid: &str, logging_on: bool) -> Result<Instance<'_>, HostError> {
-        let sink = Box::new(Sink::default());
-        let callbacks = Box::new(CallbackFunctions {
-            logger: Some(log_to_sink),
-            allocate_memory: Some(libc::calloc),
-            free_memory: Some(libc::free),
-            step_finished: None,
-            component_environment: &*sink as *const Sink as *mut c_void,
-        });
+        let callbacks = Callbacks::new();
         let c = |s: &str| CString::new(s.replace('\0', " ")).expect("no interior NUL left");
         let (c_name, c_guid, c_resources) = (c(name), c(guid), c(&self.resources));
         // SAFETY: valid strings and callbacks that outlive the instance (owned by it).
@@ -316,7 +472,7 @@ impl Fmu {
                 CO_SIMULATION,
                 c_guid.as_ptr(),
                 c_resources.as_ptr(),
-                &*callbacks as *const CallbackFunctions as *const c_void,
+                callbacks.as_ptr(),
                 0,
                 logging_on as c_int,
             )
@@ -326,10 +482,10 @@ impl Fmu {
                 model: self.model_identifier.clone(),
                 name: name.into(),
                 guid: guid.into(),
-                log: sink.lines.lock().unwrap_or_else(|e| e.into_inner()).join("\n"),
+                log: callbacks.log(),
             });
         }
-        Ok(Instance { fmu: self, component, _callbacks: callbacks, sink })
+        Ok(Instance { fmu: self, component, callbacks })
     }
 }
 
@@ -338,27 +494,37 @@ impl Fmu {
 /// [`Instance::free_state`] (a state never freed stays allocated until the instance is freed).
 pub struct State(FmuState);
 
+impl State {
+    /// The handle itself, for a call the wrappers do not make; the state stays owned by `self`.
+    pub fn as_ptr(&self) -> FmuState {
+        self.0
+    }
+}
+
 /// One live FMU instance; freed (`fmi2FreeInstance`) on drop.
 pub struct Instance<'a> {
     pub fmu: &'a Fmu,
     pub component: Component,
-    _callbacks: Box<CallbackFunctions>,
-    sink: Box<Sink>,
+    callbacks: Callbacks,
 }
 
 impl Instance<'_> {
     /// What the instance has logged so far.
     pub fn log(&self) -> String {
-        self.sink.lines.lock().unwrap_or_else(|e| e.into_inner()).join("\n")
+        self.callbacks.log()
     }
 
     /// `Ok` for fmi2OK, else [`HostError::Call`] naming the call (formatted only then: formatting
     /// costs more than the call), its status and the log.
+    #[inline]
     pub fn check(&self, status: Status, call: impl FnOnce() -> String) -> Result<(), HostError> {
-        if status == OK {
-            return Ok(());
-        }
-        Err(HostError::Call { model: self.fmu.model_identifier.clone(), call: call(), status, log: self.log() })
+        if status == OK { Ok(()) } else { Err(self.failed(status, call())) }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn failed(&self, status: Status, call: String) -> HostError {
+        HostError::Call { model: self.fmu.model_identifier.clone(), call, status, log: self.log() }
     }
 
     /// `fmi2SetupExperiment` (no tolerance), `fmi2EnterInitializationMode`, then `fmi2ExitInitializationMode`.
@@ -385,12 +551,16 @@ impl Instance<'_> {
         self.check(status, || "fmi2ExitInitializationMode".into())
     }
 
+    /// `fmi2SetReal`. Panics if `vrs` and `values` differ in length.
+    #[inline]
     pub fn set(&mut self, vrs: &[Vr], values: &[f64]) -> Result<(), HostError> {
-        let n = vrs.len().min(values.len());
-        let status = unsafe { (self.fmu.api.set_real)(self.component, vrs.as_ptr(), n, values.as_ptr()) };
+        assert_eq!(vrs.len(), values.len(), "fmi2SetReal: as many values as value references");
+        let status = unsafe { (self.fmu.api.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check(status, || format!("fmi2SetReal({vrs:?}, {values:?})"))
     }
 
+    /// `fmi2GetReal` of one variable.
+    #[inline]
     pub fn get(&mut self, vr: Vr) -> Result<f64, HostError> {
         let mut v = 0.0;
         let status = unsafe { (self.fmu.api.get_real)(self.component, &vr, 1, &mut v) };
@@ -398,6 +568,8 @@ impl Instance<'_> {
         Ok(v)
     }
 
+    /// `fmi2DoStep` from `t` by `h` (noSetFMUStatePriorToCurrentPoint true).
+    #[inline]
     pub fn step(&mut self, t: f64, h: f64) -> Result<(), HostError> {
         let status = unsafe { (self.fmu.api.do_step)(self.component, t, h, 1) };
         self.check(status, || format!("fmi2DoStep({t}, {h})"))
@@ -483,7 +655,49 @@ mod tests {
 </fmiModelDescription>"#;
         let d = read_description(xml).unwrap();
         assert_eq!((d.guid.as_str(), d.model_identifier.as_str()), ("{a&b}", "Plant"));
-        assert_eq!((d.vrs["V"], d.vrs["F"]), (0, 7));
+        let vrs: Vec<(&str, Vr)> = d.variables.iter().map(|v| (v.name.as_str(), v.vr)).collect();
+        assert_eq!(vrs, [("V", 0), ("F", 7)]);
+    }
+
+    #[test]
+    fn the_description_gives_causality_variability_and_real_attributes_in_order() {
+        let xml = r#"<?xml version="1.0"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
+  <CoSimulation modelIdentifier="M"/>
+  <TypeDefinitions><SimpleType name="T"><Real min="-5" max="5"/></SimpleType></TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="V" valueReference="0" causality="input" variability="continuous">
+      <Real unit="V" start="0.25" min="-10.0" max="1e1"/>
+    </ScalarVariable>
+    <ScalarVariable name="Ts" valueReference="1" causality="parameter" variability="fixed" initial="exact"><Real min="0.0" start="0.0"/></ScalarVariable>
+    <ScalarVariable name="F" valueReference="2" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="n" valueReference="3"><Integer start="4"/></ScalarVariable>
+    <ScalarVariable name="bad" valueReference="4"/>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="3"/></Outputs></ModelStructure>
+</fmiModelDescription>"#;
+        let d = read_description(xml).unwrap();
+        let var = |name: &str, vr, causality: &str, variability: &str, real| Variable {
+            name: name.into(),
+            vr,
+            causality: causality.into(),
+            variability: variability.into(),
+            real,
+        };
+        let real = |start, min, max| Some(Real { start, min, max });
+        assert_eq!(
+            d.variables,
+            [
+                var("V", 0, "input", "continuous", real(Some(0.25), Some(-10.0), Some(10.0))),
+                var("Ts", 1, "parameter", "fixed", real(Some(0.0), Some(0.0), None)),
+                // The standard's defaults for what is not given.
+                var("F", 2, "output", "continuous", real(None, None, None)),
+                var("n", 3, "local", "continuous", None),
+                var("bad", 4, "local", "continuous", None),
+            ]
+        );
+        let e = read_description(&xml.replace(r#"start="0.25""#, r#"start="x""#)).err().unwrap();
+        assert!(e.contains("`V`") && e.contains("start `x`"), "{e}");
     }
 
     #[test]

@@ -44,9 +44,7 @@ fn time_steps(instance: &mut Instance, t: &mut f64, steps: usize) -> f64 {
         *t += H;
     }
     let ns = started.elapsed().as_nanos() as f64 / steps as f64;
-    if worst != OK {
-        instance.expect(&format!("fmi2DoStep (one of {steps}, last at t = {t})"), worst);
-    }
+    instance.check(worst, || format!("fmi2DoStep (one of {steps}, last at t = {t})")).unwrap();
     ns
 }
 
@@ -72,24 +70,25 @@ struct Loop<'a> {
 
 impl<'a> Loop<'a> {
     fn new(controller: &'a Fmu, plant: &'a Fmu) -> Loop<'a> {
-        let mut c = controller.instantiate("controller", false).unwrap_or_else(|e| panic!("{e}"));
-        let mut p = plant.instantiate("plant", false).unwrap_or_else(|e| panic!("{e}"));
-        c.initialize(0.0, None);
-        p.initialize(0.0, None);
-        let vr = [controller.vr("r"), controller.vr("y"), controller.vr("u"), plant.vr("V"), plant.vr("F")];
+        let mut c = controller.instantiate("controller", false).unwrap();
+        let mut p = plant.instantiate("plant", false).unwrap();
+        c.initialize(0.0, None).unwrap();
+        p.initialize(0.0, None).unwrap();
+        let vr = [controller.vr("r"), controller.vr("y"), controller.vr("u"), plant.vr("V"), plant.vr("F")]
+            .map(Result::unwrap);
         Loop { controller: c, plant: p, vr, t: 0.0 }
     }
 
     /// Returns the ns spent in the plant's `fmi2DoStep`.
     fn step(&mut self, reference: f64) -> f64 {
         let [r, y, u, v, f] = self.vr;
-        let force = self.plant.get(f);
-        self.controller.set(&[r, y], &[reference, force]);
-        let voltage = self.controller.get(u);
-        self.plant.set(&[v], &[voltage]);
-        self.controller.step(self.t, H);
+        let force = self.plant.get(f).unwrap();
+        self.controller.set(&[r, y], &[reference, force]).unwrap();
+        let voltage = self.controller.get(u).unwrap();
+        self.plant.set(&[v], &[voltage]).unwrap();
+        self.controller.step(self.t, H).unwrap();
         let started = Instant::now();
-        self.plant.step(self.t, H);
+        self.plant.step(self.t, H).unwrap();
         let plant_ns = started.elapsed().as_nanos() as f64;
         self.t += H;
         plant_ns
@@ -104,7 +103,7 @@ fn main() {
     let steps = env_number("FMI_BENCH_STEPS", 500_000);
     let runs = env_number("FMI_BENCH_RUNS", 7).max(1);
     let base = e2e::fmu_dir().join("unpacked");
-    let load = |name: &str| Fmu::load(&unpack(&e2e::fmu_path(name), &base.join(name)));
+    let load = |name: &str| Fmu::load(&unpack(&e2e::fmu_path(name), &base.join(name)).unwrap()).unwrap();
     let (linear, nonlinear, controller) = (load("ActuatorLinear"), load("ActuatorNonlinear"), load("QftController"));
 
     println!();
@@ -117,16 +116,16 @@ fn main() {
         println!("| {what:<44} | {med:>9.1} | {min:>7.1} | {max:>7.1} | {t:<8} | {v:<7} |");
     };
 
-    let mut plant = linear.instantiate("bench-linear", false).unwrap_or_else(|e| panic!("{e}"));
-    plant.initialize(0.0, None);
-    plant.set(&[linear.vr("V")], &[0.5]);
+    let mut plant = linear.instantiate("bench-linear", false).unwrap();
+    plant.initialize(0.0, None).unwrap();
+    plant.set(&[linear.vr("V").unwrap()], &[0.5]).unwrap();
     let linear_ns = bench_do_step(&mut plant, runs, steps);
     row("ActuatorLinear fmi2DoStep (V = 0.5 V)", linear_ns, true);
     drop(plant);
 
-    let mut qft = controller.instantiate("bench-controller", false).unwrap_or_else(|e| panic!("{e}"));
-    qft.initialize(0.0, None);
-    qft.set(&[controller.vr("r"), controller.vr("y")], &[1000.0, 1000.0]);
+    let mut qft = controller.instantiate("bench-controller", false).unwrap();
+    qft.initialize(0.0, None).unwrap();
+    qft.set(&[controller.vr("r").unwrap(), controller.vr("y").unwrap()], &[1000.0, 1000.0]).unwrap();
     let controller_ns = bench_do_step(&mut qft, runs, steps);
     row("QftController fmi2DoStep (r = y = 1000 N)", controller_ns, true);
     drop(qft);
@@ -152,26 +151,26 @@ fn main() {
     // chamber pressures reach their limits (36.6 kN); TRANSIENT s covers that.
     const TRANSIENT: usize = 20;
     let seconds = 5usize;
-    let (f, x) = (nonlinear.vr("F"), nonlinear.vr("x"));
+    let (f, x) = (nonlinear.vr("F").unwrap(), nonlinear.vr("x").unwrap());
     let mut open_end = (0.0, 0.0, 0.0);
     let open: Vec<f64> = (0..runs)
         .map(|_| {
-            let mut p = nonlinear.instantiate("bench-nonlinear", false).unwrap_or_else(|e| panic!("{e}"));
-            p.initialize(0.0, None);
-            p.set(&[nonlinear.vr("V")], &[0.5]);
+            let mut p = nonlinear.instantiate("bench-nonlinear", false).unwrap();
+            p.initialize(0.0, None).unwrap();
+            p.set(&[nonlinear.vr("V").unwrap()], &[0.5]).unwrap();
             let mut t = 0.0;
             time_steps(&mut p, &mut t, TRANSIENT * 1000); // the transient, not timed
-            let after_transient = p.get(f);
+            let after_transient = p.get(f).unwrap();
             let ns = time_steps(&mut p, &mut t, seconds * 1000) * 1000.0;
-            open_end = (after_transient, p.get(f), p.get(x));
+            open_end = (after_transient, p.get(f).unwrap(), p.get(x).unwrap());
             ns
         })
         .collect();
     let transient: Vec<f64> = (0..runs)
         .map(|_| {
-            let mut p = nonlinear.instantiate("bench-nonlinear", false).unwrap_or_else(|e| panic!("{e}"));
-            p.initialize(0.0, None);
-            p.set(&[nonlinear.vr("V")], &[0.5]);
+            let mut p = nonlinear.instantiate("bench-nonlinear", false).unwrap();
+            p.initialize(0.0, None).unwrap();
+            p.set(&[nonlinear.vr("V").unwrap()], &[0.5]).unwrap();
             let mut t = 0.0;
             time_steps(&mut p, &mut t, TRANSIENT * 1000) * 1000.0
         })
@@ -186,7 +185,7 @@ fn main() {
                 plant_ns += l.step(1000.0);
             }
             let elapsed = started.elapsed().as_nanos() as f64;
-            closed_end = l.plant.get(f);
+            closed_end = l.plant.get(f).unwrap();
             (elapsed / 3.0, plant_ns / 3.0)
         })
         .collect();

@@ -31,11 +31,11 @@ fn main() {
     }
     assert!(!dirs.is_empty(), "usage: fmu_cycles [--cycles N] [--steps M] UNPACKED_FMU_DIR...");
     for dir in &dirs {
-        let fmu = Fmu::load(dir);
+        let fmu = Fmu::load(dir).unwrap();
         let checksum = run(&fmu, cycles, steps);
         println!("fmu_cycles: {}: {cycles} cycles of {steps} steps, checksum {checksum:e}", fmu.model_identifier);
         if leak_one {
-            std::mem::forget(fmu.instantiate("leaked", false).unwrap_or_else(|e| panic!("{e}")));
+            std::mem::forget(fmu.instantiate("leaked", false).unwrap());
         }
     }
 }
@@ -45,19 +45,20 @@ fn run(fmu: &Fmu, cycles: usize, steps: usize) -> f64 {
     let h = 1e-3;
     // Plants: input V, output F. The controller: inputs r and y, output u. The reference
     // source: no inputs, output r, a sine set by its parameters.
+    let vr = |name: &str| fmu.vr(name).unwrap();
     let (inputs, output, parameters) = if fmu.has("V") {
-        (vec![fmu.vr("V")], fmu.vr("F"), (vec![], vec![]))
+        (vec![vr("V")], vr("F"), (vec![], vec![]))
     } else if fmu.has("y") {
-        (vec![fmu.vr("r"), fmu.vr("y")], fmu.vr("u"), (vec![], vec![]))
+        (vec![vr("r"), vr("y")], vr("u"), (vec![], vec![]))
     } else {
-        (vec![], fmu.vr("r"), (vec![fmu.vr("sine_amplitude"), fmu.vr("sine_frequency")], vec![50.0, 20.0]))
+        (vec![], vr("r"), (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![50.0, 20.0]))
     };
     let mut checksum = 0.0;
     for cycle in 0..cycles {
         assert!(fmu.instantiate_with("wrong-guid", "{00000000-0000-0000-0000-000000000000}", true).is_err());
-        let mut instance = fmu.instantiate(&format!("cycle-{cycle}"), cycle % 2 == 0).unwrap_or_else(|e| panic!("{e}"));
-        instance.set(&parameters.0, &parameters.1);
-        instance.initialize(0.0, None);
+        let mut instance = fmu.instantiate(&format!("cycle-{cycle}"), cycle % 2 == 0).unwrap();
+        instance.set(&parameters.0, &parameters.1).unwrap();
+        instance.initialize(0.0, None).unwrap();
         let mut t = 0.0;
         for k in 0..steps {
             let x = (k as f64 * 0.05).sin();
@@ -66,17 +67,12 @@ fn run(fmu: &Fmu, cycles: usize, steps: usize) -> f64 {
                 1 => vec![0.5 + 0.2 * x],
                 _ => vec![1000.0, 900.0 + 50.0 * x],
             };
-            instance.set(&inputs, &values);
-            instance.step(t, h);
+            instance.set(&inputs, &values).unwrap();
+            instance.step(t, h).unwrap();
             t += h;
-            checksum += instance.get(output);
+            checksum += instance.get(output).unwrap();
         }
-        let state = instance.get_state();
-        let bytes = instance.serialize(state);
-        let loaded = instance.deserialize(&bytes);
-        instance.set_state(loaded);
-        instance.free_state(state);
-        instance.free_state(loaded);
+        let bytes = support::save_and_restore(&mut instance);
         let mut corrupted = bytes.clone();
         let middle = corrupted.len() / 2;
         corrupted[middle] ^= 0x55;
@@ -86,9 +82,9 @@ fn run(fmu: &Fmu, cycles: usize, steps: usize) -> f64 {
             (fmu.api.deserialize_fmu_state)(instance.component, corrupted.as_ptr(), corrupted.len(), &mut refused)
         };
         assert_eq!(status, ERROR, "a corrupted FMU state buffer must be refused with fmi2Error");
-        instance.step(t, h);
-        checksum += instance.get(output);
-        instance.terminate();
+        instance.step(t, h).unwrap();
+        checksum += instance.get(output).unwrap();
+        instance.terminate().unwrap();
     }
     checksum
 }

@@ -1,7 +1,8 @@
 //! Property-based fuzzing of the FMI 2.0 C ABI of the four exported FMUs (ActuatorLinear,
 //! ActuatorNonlinear, QftController, ForceReference), loaded as a tool loads them: `qft export
-//! fmu`, unpack, `dlopen` of `binaries/linux64/<id>.so` (`tests/examples/support/mod.rs`, plus the
-//! functions that host does not look up, found here by name in the same library).
+//! fmu`, unpack, `dlopen` of `binaries/linux64/<id>.so` and every co-simulation function looked
+//! up by name (`exporter::host`, through `tests/examples/support/mod.rs`), the variables as its
+//! reading of `modelDescription.xml` gives them.
 //!
 //! Each case is a random call sequence on one instance: every co-simulation function in every
 //! state, with NaN, +-infinity, huge, tiny, zero and negative step sizes and values, out-of-order
@@ -45,7 +46,7 @@ use std::time::{Duration, Instant};
 use e2e::{ALL_FMUS, fmu_path};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestError, TestRng, TestRunner};
-use support::{Component, DISCARD, ERROR, Fmu, FmuState, OK, Status, Vr};
+use support::{Callbacks, Component, DISCARD, ERROR, Fmu, FmuState, OK, Status, Vr};
 
 /// Call sequences per FMU in the default (CI) mode.
 const CASES: u32 = 3000;
@@ -53,75 +54,6 @@ const CASES: u32 = 3000;
 const HANG: Duration = Duration::from_secs(30);
 /// The seed of the default mode; the long mode derives one per batch from it.
 const SEED: [u8; 32] = *b"hydraulic-qft FMI 2.0 fuzz seed!";
-
-// ---------------------------------------------------------------------------------------------
-// The functions the shared host does not look up, from the same library.
-// ---------------------------------------------------------------------------------------------
-
-type Get<T> = unsafe extern "C" fn(Component, *const Vr, usize, *mut T) -> Status;
-type Set<T> = unsafe extern "C" fn(Component, *const Vr, usize, *const T) -> Status;
-type GetStatusFn<T> = unsafe extern "C" fn(Component, c_int, *mut T) -> Status;
-
-struct Extra {
-    types_platform: unsafe extern "C" fn() -> *const c_char,
-    version: unsafe extern "C" fn() -> *const c_char,
-    set_debug_logging: unsafe extern "C" fn(Component, c_int, usize, *const *const c_char) -> Status,
-    get_integer: Get<c_int>,
-    get_boolean: Get<c_int>,
-    get_string: Get<*const c_char>,
-    set_integer: Set<c_int>,
-    set_boolean: Set<c_int>,
-    set_string: Set<*const c_char>,
-    cancel_step: unsafe extern "C" fn(Component) -> Status,
-    get_status: GetStatusFn<Status>,
-    get_real_status: GetStatusFn<f64>,
-    get_integer_status: GetStatusFn<c_int>,
-    get_boolean_status: GetStatusFn<c_int>,
-    get_string_status: GetStatusFn<*const c_char>,
-    directional_derivative:
-        unsafe extern "C" fn(Component, *const Vr, usize, *const Vr, usize, *const f64, *mut f64) -> Status,
-    set_input_derivatives: unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *const f64) -> Status,
-    get_output_derivatives: unsafe extern "C" fn(Component, *const Vr, usize, *const c_int, *mut f64) -> Status,
-    // Dropped last: the pointers above point into it (the host's own handle keeps it open too).
-    _library: libloading::Library,
-}
-
-impl Extra {
-    fn load(fmu: &Fmu) -> Extra {
-        let so = fmu.dir.join("binaries/linux64").join(format!("{}.so", fmu.model_identifier));
-        // SAFETY: the FMU's binary, already loaded by the host; loading it again runs nothing.
-        let library =
-            unsafe { libloading::Library::new(&so) }.unwrap_or_else(|e| panic!("dlopen {}: {e}", so.display()));
-        macro_rules! symbol {
-            ($name:literal) => {
-                // SAFETY: the FMI 2.0 standard fixes the signature of each function.
-                *unsafe { library.get(concat!($name, "\0").as_bytes()) }
-                    .unwrap_or_else(|e| panic!("{}: no symbol {}: {e}", so.display(), $name))
-            };
-        }
-        Extra {
-            types_platform: symbol!("fmi2GetTypesPlatform"),
-            version: symbol!("fmi2GetVersion"),
-            set_debug_logging: symbol!("fmi2SetDebugLogging"),
-            get_integer: symbol!("fmi2GetInteger"),
-            get_boolean: symbol!("fmi2GetBoolean"),
-            get_string: symbol!("fmi2GetString"),
-            set_integer: symbol!("fmi2SetInteger"),
-            set_boolean: symbol!("fmi2SetBoolean"),
-            set_string: symbol!("fmi2SetString"),
-            cancel_step: symbol!("fmi2CancelStep"),
-            get_status: symbol!("fmi2GetStatus"),
-            get_real_status: symbol!("fmi2GetRealStatus"),
-            get_integer_status: symbol!("fmi2GetIntegerStatus"),
-            get_boolean_status: symbol!("fmi2GetBooleanStatus"),
-            get_string_status: symbol!("fmi2GetStringStatus"),
-            directional_derivative: symbol!("fmi2GetDirectionalDerivative"),
-            set_input_derivatives: symbol!("fmi2SetRealInputDerivatives"),
-            get_output_derivatives: symbol!("fmi2GetRealOutputDerivatives"),
-            _library: library,
-        }
-    }
-}
 
 // ---------------------------------------------------------------------------------------------
 // The variables, as modelDescription.xml declares them.
@@ -146,35 +78,17 @@ struct Var {
     max: Option<f64>,
 }
 
-fn attribute(tag: &str, name: &str) -> Option<String> {
-    let key = format!(" {name}=\"");
-    let start = tag.find(&key)? + key.len();
-    Some(tag[start..start + tag[start..].find('"')?].to_string())
-}
-
 fn variables(fmu: &Fmu) -> Vec<Var> {
-    let xml = std::fs::read_to_string(fmu.dir.join("modelDescription.xml")).expect("modelDescription.xml");
-    xml.split("<ScalarVariable ")
-        .skip(1)
-        .map(|block| {
-            // The split ate the blank before the first attribute; `attribute` wants it.
-            let tag = &format!(" {}", &block[..block.find('>').expect("a closed tag")]);
-            let real = &block[block.find("<Real").expect("Real variables only")..];
-            let real = &real[..real.find('>').expect("a closed Real tag")];
-            let number = |name| attribute(real, name).map(|v| v.parse::<f64>().expect("a number"));
-            let kind = match (attribute(tag, "causality").as_deref(), attribute(tag, "variability").as_deref()) {
-                (Some("input"), _) => Kind::Input,
-                (Some("parameter"), Some("fixed")) => Kind::Fixed,
+    fmu.variables()
+        .iter()
+        .map(|v| {
+            let real = v.real.unwrap_or_else(|| panic!("`{}`: Real variables only", v.name));
+            let kind = match (v.causality.as_str(), v.variability.as_str()) {
+                ("input", _) => Kind::Input,
+                ("parameter", "fixed") => Kind::Fixed,
                 _ => Kind::Other,
             };
-            Var {
-                name: attribute(tag, "name").expect("a name"),
-                vr: attribute(tag, "valueReference").and_then(|v| v.parse().ok()).expect("a value reference"),
-                kind,
-                start: number("start"),
-                min: number("min"),
-                max: number("max"),
-            }
+            Var { name: v.name.clone(), vr: v.vr, kind, start: real.start, min: real.min, max: real.max }
         })
         .collect()
 }
@@ -598,7 +512,7 @@ fn unpacked(name: &str) -> PathBuf {
     static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
     let dirs = DIRS.get_or_init(|| {
         let base = e2e::fmu_dir().join("unpacked-fuzz");
-        ALL_FMUS.iter().map(|n| (n.to_string(), support::unpack(&fmu_path(n), &base.join(n)))).collect()
+        ALL_FMUS.iter().map(|n| (n.to_string(), support::unpack(&fmu_path(n), &base.join(n)).unwrap())).collect()
     });
     dirs.iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
 }
@@ -606,7 +520,6 @@ fn unpacked(name: &str) -> PathBuf {
 struct Ctx {
     name: &'static str,
     fmu: Fmu,
-    x: Extra,
     vars: Vec<Var>,
     /// Every output after each of the reference run's three 1 ms steps.
     reference: Vec<f64>,
@@ -619,37 +532,36 @@ struct Ctx {
 /// Instantiate, set up at 0, initialize, three 1 ms steps with the start inputs: every output after
 /// each step, and a serialized state at the end.
 fn reference_run(fmu: &Fmu, vars: &[Var]) -> (Vec<f64>, Vec<u8>, f64) {
-    let mut instance = fmu.instantiate("reference", false).unwrap_or_else(|e| panic!("{e}"));
-    instance.initialize(0.0, None);
+    let mut instance = fmu.instantiate("reference", false).unwrap();
+    instance.initialize(0.0, None).unwrap();
     let mut t = 0.0;
     let mut outputs = Vec::new();
     for _ in 0..3 {
-        instance.step(t, 1e-3);
+        instance.step(t, 1e-3).unwrap();
         t += 1e-3;
-        outputs.extend(vars.iter().filter(|v| v.kind == Kind::Other).map(|v| instance.get(v.vr)));
+        outputs.extend(vars.iter().filter(|v| v.kind == Kind::Other).map(|v| instance.get(v.vr).unwrap()));
     }
-    let state = instance.get_state();
-    let bytes = instance.serialize(state);
-    instance.free_state(state);
+    let state = instance.get_state().unwrap();
+    let bytes = instance.serialize(&state).unwrap();
+    instance.free_state(state).unwrap();
     (outputs, bytes, t)
 }
 
 impl Ctx {
     fn new(name: &'static str) -> Ctx {
-        let fmu = Fmu::load(&unpacked(name));
-        let x = Extra::load(&fmu);
+        let fmu = Fmu::load(&unpacked(name)).unwrap();
         let vars = variables(&fmu);
         assert!(vars.iter().enumerate().all(|(i, v)| v.vr as usize == i), "{name}: value references 0..n in order");
         let (reference, _, reference_time) = reference_run(&fmu, &vars);
         let foreign = ALL_FMUS
             .iter()
             .map(|other| {
-                let f = Fmu::load(&unpacked(other));
+                let f = Fmu::load(&unpacked(other)).unwrap();
                 let vars = variables(&f);
                 reference_run(&f, &vars).1
             })
             .collect();
-        Ctx { name, fmu, x, vars, reference, foreign, reference_time, watchdog: Watchdog::start(name) }
+        Ctx { name, fmu, vars, reference, foreign, reference_time, watchdog: Watchdog::start(name) }
     }
 }
 
@@ -807,7 +719,7 @@ impl<'a> Run<'a> {
     }
 
     fn new(ctx: &'a Ctx, logging: bool, case: String) -> Result<Run<'a>, String> {
-        let instance = ctx.fmu.instantiate("fuzz", logging)?;
+        let instance = ctx.fmu.instantiate("fuzz", logging).map_err(|e| e.to_string())?;
         let log_lines = instance.log().lines().count();
         Ok(Run {
             ctx,
@@ -883,7 +795,6 @@ impl<'a> Run<'a> {
 
     fn step(&mut self, op: &Op) -> Outcome {
         let api = self.ctx.fmu.api;
-        let x = &self.ctx.x;
         let c = self.component();
         let vars = &self.ctx.vars;
         match op {
@@ -945,7 +856,7 @@ impl<'a> Run<'a> {
                     if categories.is_none() { (1, std::ptr::null()) } else { (pointers.len(), pointers.as_ptr()) };
                 // SAFETY: a live instance; `array` is null or holds `n` pointers.
                 let status =
-                    self.call("fmi2SetDebugLogging", || unsafe { (x.set_debug_logging)(c, *on as c_int, n, array) });
+                    self.call("fmi2SetDebugLogging", || unsafe { (api.set_debug_logging)(c, *on as c_int, n, array) });
                 let ok = allowed(F::SetDebugLogging, self.sh.st) && valid;
                 self.judge("fmi2SetDebugLogging", status, if ok { &[OK] } else { &[ERROR] })?;
             }
@@ -1019,27 +930,27 @@ impl<'a> Run<'a> {
                     // SAFETY (all arms): a live instance; arrays of `n` elements or null.
                     (true, 0) => (
                         "fmi2GetInteger",
-                        self.call("fmi2GetInteger", || unsafe { (x.get_integer)(c, vr_ptr, n, ints.as_mut_ptr()) }),
+                        self.call("fmi2GetInteger", || unsafe { (api.get_integer)(c, vr_ptr, n, ints.as_mut_ptr()) }),
                     ),
                     (true, 1) => (
                         "fmi2GetBoolean",
-                        self.call("fmi2GetBoolean", || unsafe { (x.get_boolean)(c, vr_ptr, n, ints.as_mut_ptr()) }),
+                        self.call("fmi2GetBoolean", || unsafe { (api.get_boolean)(c, vr_ptr, n, ints.as_mut_ptr()) }),
                     ),
                     (true, _) => (
                         "fmi2GetString",
-                        self.call("fmi2GetString", || unsafe { (x.get_string)(c, vr_ptr, n, strings.as_mut_ptr()) }),
+                        self.call("fmi2GetString", || unsafe { (api.get_string)(c, vr_ptr, n, strings.as_mut_ptr()) }),
                     ),
                     (false, 0) => (
                         "fmi2SetInteger",
-                        self.call("fmi2SetInteger", || unsafe { (x.set_integer)(c, vr_ptr, n, ints.as_ptr()) }),
+                        self.call("fmi2SetInteger", || unsafe { (api.set_integer)(c, vr_ptr, n, ints.as_ptr()) }),
                     ),
                     (false, 1) => (
                         "fmi2SetBoolean",
-                        self.call("fmi2SetBoolean", || unsafe { (x.set_boolean)(c, vr_ptr, n, ints.as_ptr()) }),
+                        self.call("fmi2SetBoolean", || unsafe { (api.set_boolean)(c, vr_ptr, n, ints.as_ptr()) }),
                     ),
                     (false, _) => (
                         "fmi2SetString",
-                        self.call("fmi2SetString", || unsafe { (x.set_string)(c, vr_ptr, n, strings.as_ptr()) }),
+                        self.call("fmi2SetString", || unsafe { (api.set_string)(c, vr_ptr, n, strings.as_ptr()) }),
                     ),
                 };
                 // No variable of these types exists: any value reference is invalid.
@@ -1084,7 +995,7 @@ impl<'a> Run<'a> {
                 }
             }
             Op::CancelStep => {
-                let cancel = x.cancel_step;
+                let cancel = api.cancel_step;
                 self.simple("fmi2CancelStep", F::CancelStep, cancel, true)?;
             }
             Op::Status { function, kind, null } => {
@@ -1103,23 +1014,23 @@ impl<'a> Run<'a> {
                     // SAFETY (all arms): a live instance; the value pointer is null or writable.
                     0 => (
                         "fmi2GetStatus",
-                        self.call("fmi2GetStatus", || unsafe { (x.get_status)(c, kind, out!(status_value)) }),
+                        self.call("fmi2GetStatus", || unsafe { (api.get_status)(c, kind, out!(status_value)) }),
                     ),
                     1 => (
                         "fmi2GetRealStatus",
-                        self.call("fmi2GetRealStatus", || unsafe { (x.get_real_status)(c, kind, out!(real)) }),
+                        self.call("fmi2GetRealStatus", || unsafe { (api.get_real_status)(c, kind, out!(real)) }),
                     ),
                     2 => (
                         "fmi2GetIntegerStatus",
-                        self.call("fmi2GetIntegerStatus", || unsafe { (x.get_integer_status)(c, kind, out!(int)) }),
+                        self.call("fmi2GetIntegerStatus", || unsafe { (api.get_integer_status)(c, kind, out!(int)) }),
                     ),
                     3 => (
                         "fmi2GetBooleanStatus",
-                        self.call("fmi2GetBooleanStatus", || unsafe { (x.get_boolean_status)(c, kind, out!(int)) }),
+                        self.call("fmi2GetBooleanStatus", || unsafe { (api.get_boolean_status)(c, kind, out!(int)) }),
                     ),
                     _ => (
                         "fmi2GetStringStatus",
-                        self.call("fmi2GetStringStatus", || unsafe { (x.get_string_status)(c, kind, out!(string)) }),
+                        self.call("fmi2GetStringStatus", || unsafe { (api.get_string_status)(c, kind, out!(string)) }),
                     ),
                 };
                 // fmi2StatusKind: DoStepStatus 0, PendingStatus 1, LastSuccessfulTime 2, Terminated 3.
@@ -1339,7 +1250,7 @@ impl<'a> Run<'a> {
                     0 => (
                         "fmi2GetDirectionalDerivative",
                         self.call("fmi2GetDirectionalDerivative", || unsafe {
-                            (x.directional_derivative)(
+                            (api.get_directional_derivative)(
                                 c,
                                 vr.as_ptr(),
                                 1,
@@ -1353,13 +1264,13 @@ impl<'a> Run<'a> {
                     1 => (
                         "fmi2SetRealInputDerivatives",
                         self.call("fmi2SetRealInputDerivatives", || unsafe {
-                            (x.set_input_derivatives)(c, vr.as_ptr(), 1, order.as_ptr(), [1.0].as_ptr())
+                            (api.set_real_input_derivatives)(c, vr.as_ptr(), 1, order.as_ptr(), [1.0].as_ptr())
                         }),
                     ),
                     _ => (
                         "fmi2GetRealOutputDerivatives",
                         self.call("fmi2GetRealOutputDerivatives", || unsafe {
-                            (x.get_output_derivatives)(c, vr.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr())
+                            (api.get_real_output_derivatives)(c, vr.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr())
                         }),
                     ),
                 };
@@ -1369,7 +1280,7 @@ impl<'a> Run<'a> {
             Op::NullInstance { which } => self.null_instance(*which)?,
             Op::Instantiate { which } => self.bad_instantiate(*which)?,
             Op::Platform => {
-                let (platform, version) = (x.types_platform, x.version);
+                let (platform, version) = (api.get_types_platform, api.get_version);
                 // SAFETY: no arguments; static strings.
                 let p = self.call("fmi2GetTypesPlatform", || {
                     unsafe { CStr::from_ptr(platform()) }.to_str().map(str::to_string)
@@ -1386,7 +1297,7 @@ impl<'a> Run<'a> {
 
     /// A function called with a null `fmi2Component`: fmi2Error, no crash.
     fn null_instance(&mut self, which: u8) -> Outcome {
-        let (api, x) = (self.ctx.fmu.api, &self.ctx.x);
+        let api = self.ctx.fmu.api;
         let null: Component = std::ptr::null_mut();
         let mut state: FmuState = std::ptr::null_mut();
         let mut real = 0.0;
@@ -1402,9 +1313,9 @@ impl<'a> Run<'a> {
                 6 => ("fmi2SetReal", (api.set_real)(null, [0].as_ptr(), 1, [0.0].as_ptr())),
                 7 => ("fmi2DoStep", (api.do_step)(null, 0.0, 1e-3, 1)),
                 8 => ("fmi2GetFMUstate", (api.get_fmu_state)(null, &mut state)),
-                9 => ("fmi2SetDebugLogging", (x.set_debug_logging)(null, 1, 0, std::ptr::null())),
-                10 => ("fmi2CancelStep", (x.cancel_step)(null)),
-                11 => ("fmi2GetRealStatus", (x.get_real_status)(null, 2, &mut real)),
+                9 => ("fmi2SetDebugLogging", (api.set_debug_logging)(null, 1, 0, std::ptr::null())),
+                10 => ("fmi2CancelStep", (api.cancel_step)(null)),
+                11 => ("fmi2GetRealStatus", (api.get_real_status)(null, 2, &mut real)),
                 12 => ("fmi2DeSerializeFMUstate", (api.deserialize_fmu_state)(null, [0u8; 4].as_ptr(), 4, &mut state)),
                 _ => {
                     (api.free_instance)(null);
@@ -1423,14 +1334,7 @@ impl<'a> Run<'a> {
     /// except where the FMU may accept it (then the instance is freed at once).
     fn bad_instantiate(&mut self, which: u8) -> Outcome {
         let fmu = &self.ctx.fmu;
-        let sink = Sink::default();
-        let callbacks = Callbacks {
-            logger: if which == 7 { None } else { Some(log_to_sink) },
-            allocate: Some(calloc),
-            free: Some(free),
-            step_finished: None,
-            environment: &sink as *const Sink as *mut c_void,
-        };
+        let callbacks = if which == 7 { Callbacks::without_logger() } else { Callbacks::new() };
         let name = CString::new("bad").unwrap();
         let guid = CString::new(fmu.guid.as_str()).unwrap();
         let wrong_guid = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
@@ -1438,21 +1342,22 @@ impl<'a> Run<'a> {
         let http = CString::new("http://example.invalid/resources").unwrap();
         let needs_resources = self.ctx.name != "ForceReference";
         // (fmuType, guid, resources, callbacks, name, may it succeed)
-        let (kind, g, r, cb, n, may): (c_int, *const c_char, *const c_char, *const Callbacks, *const c_char, bool) =
+        let (kind, g, r, cb, n, may): (c_int, *const c_char, *const c_char, *const c_void, *const c_char, bool) =
             match which {
-                0 => (0, guid.as_ptr(), resources.as_ptr(), &callbacks, name.as_ptr(), false),
-                1 => (1, wrong_guid.as_ptr(), resources.as_ptr(), &callbacks, name.as_ptr(), false),
-                2 => (1, std::ptr::null(), resources.as_ptr(), &callbacks, name.as_ptr(), false),
+                0 => (0, guid.as_ptr(), resources.as_ptr(), callbacks.as_ptr(), name.as_ptr(), false),
+                1 => (1, wrong_guid.as_ptr(), resources.as_ptr(), callbacks.as_ptr(), name.as_ptr(), false),
+                2 => (1, std::ptr::null(), resources.as_ptr(), callbacks.as_ptr(), name.as_ptr(), false),
                 3 => (1, guid.as_ptr(), resources.as_ptr(), std::ptr::null(), name.as_ptr(), false),
-                4 => (1, guid.as_ptr(), resources.as_ptr(), &callbacks, std::ptr::null(), true),
-                5 => (1, guid.as_ptr(), std::ptr::null(), &callbacks, name.as_ptr(), !needs_resources),
-                6 => (1, guid.as_ptr(), http.as_ptr(), &callbacks, name.as_ptr(), !needs_resources),
-                _ => (1, guid.as_ptr(), resources.as_ptr(), &callbacks, name.as_ptr(), true),
+                4 => (1, guid.as_ptr(), resources.as_ptr(), callbacks.as_ptr(), std::ptr::null(), true),
+                5 => (1, guid.as_ptr(), std::ptr::null(), callbacks.as_ptr(), name.as_ptr(), !needs_resources),
+                6 => (1, guid.as_ptr(), http.as_ptr(), callbacks.as_ptr(), name.as_ptr(), !needs_resources),
+                _ => (1, guid.as_ptr(), resources.as_ptr(), callbacks.as_ptr(), name.as_ptr(), true),
             };
         let instantiate = fmu.api.instantiate;
         // SAFETY: strings null or valid, callbacks null or valid for the call and the instance.
-        let c = self.call("fmi2Instantiate", || unsafe { instantiate(n, kind, g, r, cb as *const c_void, 0, 1) });
-        let lines = sink.lines.lock().unwrap().clone();
+        let c = self.call("fmi2Instantiate", || unsafe { instantiate(n, kind, g, r, cb, 0, 1) });
+        let log = callbacks.log();
+        let lines: Vec<&str> = log.lines().collect();
         if !c.is_null() {
             // SAFETY: the instance just created, freed once.
             unsafe { (fmu.api.free_instance)(c) };
@@ -1504,49 +1409,6 @@ impl<'a> Run<'a> {
         }
         Ok(())
     }
-}
-
-// ---------------------------------------------------------------------------------------------
-// The callbacks of the refused instantiations (the shared host's are private to it).
-// ---------------------------------------------------------------------------------------------
-
-#[repr(C)]
-struct Callbacks {
-    logger:
-        Option<unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, *const c_char)>,
-    allocate: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    free: Option<unsafe extern "C" fn(*mut c_void)>,
-    step_finished: Option<unsafe extern "C" fn(*mut c_void, Status)>,
-    environment: *mut c_void,
-}
-
-unsafe extern "C" {
-    fn calloc(n: usize, size: usize) -> *mut c_void;
-    fn free(p: *mut c_void);
-}
-
-#[derive(Default)]
-struct Sink {
-    lines: Mutex<Vec<String>>,
-}
-
-/// The variadic logger, taking the format and its first argument as fixed parameters (x86-64
-/// System V passes them so); these FMUs always log with the format "%s".
-unsafe extern "C" fn log_to_sink(
-    env: *mut c_void,
-    _name: *const c_char,
-    status: Status,
-    _category: *const c_char,
-    format: *const c_char,
-    arg: *const c_char,
-) {
-    let text = |p: *const c_char| {
-        if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
-    };
-    let message = if text(format) == "%s" { text(arg) } else { text(format) };
-    // SAFETY: the environment is the Sink the instantiation was given.
-    let sink = unsafe { &*(env as *const Sink) };
-    sink.lines.lock().unwrap().push(format!("status {status}: {message}"));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1662,8 +1524,8 @@ fn the_oracle_state_table_is_the_standards() {
 
 /// An instance of the context's FMU, set up at 0 and initialized.
 fn initialized(ctx: &Ctx) -> support::Instance<'_> {
-    let mut instance = ctx.fmu.instantiate("regression", false).unwrap_or_else(|e| panic!("{e}"));
-    instance.initialize(0.0, None);
+    let mut instance = ctx.fmu.instantiate("regression", false).unwrap();
+    instance.initialize(0.0, None).unwrap();
     instance
 }
 
@@ -1686,7 +1548,7 @@ fn a_step_too_long_to_integrate_is_refused_not_hung() {
         assert!(last_error(&instance).contains("too long to integrate exactly"), "{name}: {}", last_error(&instance));
         assert!(started.elapsed() < Duration::from_secs(5), "{name}: the refusal took {:?}", started.elapsed());
         // Refused, not failed: the instance steps on.
-        instance.step(0.0, 10.0);
+        instance.step(0.0, 10.0).unwrap();
     }
 }
 
@@ -1696,17 +1558,17 @@ fn a_step_too_long_to_integrate_is_refused_not_hung() {
 #[test]
 fn controller_coefficients_too_large_to_step_are_refused_not_hung() {
     let ctx = Ctx::new("QftController");
-    let (api, f_num, f_den) = (ctx.fmu.api, ctx.fmu.vr("F_num[1]"), ctx.fmu.vr("F_den[4]"));
+    let (api, f_num, f_den) = (ctx.fmu.api, ctx.fmu.vr("F_num[1]").unwrap(), ctx.fmu.vr("F_den[4]").unwrap());
     let mut instance = ctx.fmu.instantiate("regression", false).unwrap();
-    instance.set(&[f_num], &[-1e300]);
-    instance.initialize(0.0, None);
+    instance.set(&[f_num], &[-1e300]).unwrap();
+    instance.initialize(0.0, None).unwrap();
     let started = Instant::now();
     // SAFETY: a live instance.
     assert_eq!(unsafe { (api.do_step)(instance.component, 0.0, 1e-3, 1) }, ERROR);
     assert!(started.elapsed() < Duration::from_secs(5), "the refusal took {:?}", started.elapsed());
     assert!(last_error(&instance).contains("too long to integrate exactly"), "{}", last_error(&instance));
     let mut overflowing = ctx.fmu.instantiate("regression", false).unwrap();
-    overflowing.set(&[f_num, f_den], &[f64::MAX, f64::MAX]);
+    overflowing.set(&[f_num, f_den], &[f64::MAX, f64::MAX]).unwrap();
     let c = overflowing.component;
     // SAFETY: a live instance.
     unsafe {
@@ -1733,20 +1595,20 @@ fn a_refused_serialized_size_names_its_own_function() {
 fn status_queries_check_their_arguments() {
     let ctx = Ctx::new("ActuatorLinear");
     let mut instance = initialized(&ctx);
-    instance.step(0.0, 1e-3);
+    instance.step(0.0, 1e-3).unwrap();
     let c = instance.component;
     let (mut t, mut status_value, mut flag) = (0.0, 0, 7);
     // SAFETY: a live instance; the value pointers null or writable.
     unsafe {
-        assert_eq!((ctx.x.get_real_status)(c, 2, std::ptr::null_mut()), ERROR);
+        assert_eq!((ctx.fmu.api.get_real_status)(c, 2, std::ptr::null_mut()), ERROR);
         assert!(last_error(&instance).contains("fmi2GetRealStatus: value is null"), "{}", instance.log());
-        assert_eq!((ctx.x.get_real_status)(c, 1000, &mut t), ERROR);
+        assert_eq!((ctx.fmu.api.get_real_status)(c, 1000, &mut t), ERROR);
         assert!(last_error(&instance).contains("unknown fmi2StatusKind 1000"), "{}", instance.log());
-        assert_eq!((ctx.x.get_real_status)(c, 2, &mut t), OK);
+        assert_eq!((ctx.fmu.api.get_real_status)(c, 2, &mut t), OK);
         assert_eq!(t, 1e-3);
-        assert_eq!((ctx.x.get_boolean_status)(c, 3, &mut flag), OK);
+        assert_eq!((ctx.fmu.api.get_boolean_status)(c, 3, &mut flag), OK);
         assert_eq!(flag, 0);
-        assert_eq!((ctx.x.get_status)(c, 0, &mut status_value), DISCARD);
+        assert_eq!((ctx.fmu.api.get_status)(c, 0, &mut status_value), DISCARD);
     }
 }
 
@@ -1758,24 +1620,24 @@ fn deserializing_into_an_existing_state_overwrites_it_and_refuses_unknown_ones()
     let ctx = Ctx::new("ActuatorNonlinear");
     let mut instance = initialized(&ctx);
     let (api, c) = (ctx.fmu.api, instance.component);
-    let early = instance.get_state();
-    let bytes = instance.serialize(early);
-    instance.step(0.0, 1e-3);
-    let mut later = instance.get_state();
-    let before = later;
+    let early = instance.get_state().unwrap();
+    let bytes = instance.serialize(&early).unwrap();
+    instance.step(0.0, 1e-3).unwrap();
+    let later = instance.get_state().unwrap();
+    let mut handle = later.as_ptr();
     // SAFETY: a live instance, a readable buffer, writable handles.
     unsafe {
-        assert_eq!((api.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut later), OK);
-        assert_eq!(later, before, "the handle is kept");
+        assert_eq!((api.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut handle), OK);
+        assert_eq!(handle, later.as_ptr(), "the handle is kept");
         let mut garbage = 0xdead_beef_usize as FmuState;
         assert_eq!((api.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut garbage), ERROR);
         assert_eq!(garbage, 0xdead_beef_usize as FmuState);
     }
     // `later` now holds the state at t = 0: stepping from 0 works again.
-    instance.set_state(later);
-    instance.step(0.0, 1e-3);
-    instance.free_state(early);
-    instance.free_state(later);
+    instance.set_state(&later).unwrap();
+    instance.step(0.0, 1e-3).unwrap();
+    instance.free_state(early).unwrap();
+    instance.free_state(later).unwrap();
 }
 
 /// Well-formed buffers (valid checksum) with content no call could have made: a fatal state,
@@ -1784,8 +1646,8 @@ fn deserializing_into_an_existing_state_overwrites_it_and_refuses_unknown_ones()
 fn resealed_buffers_with_impossible_content_are_refused() {
     let ctx = Ctx::new("QftController");
     let mut instance = initialized(&ctx);
-    let state = instance.get_state();
-    let good = instance.serialize(state);
+    let state = instance.get_state().unwrap();
+    let good = instance.serialize(&state).unwrap();
     let reseal = |at: usize, patch: &[u8]| {
         let mut b = good.clone();
         b[at..at + patch.len()].copy_from_slice(patch);
@@ -1794,7 +1656,7 @@ fn resealed_buffers_with_impossible_content_are_refused() {
         b[body..].copy_from_slice(&sum.to_le_bytes());
         b
     };
-    let r = TIME_AT + 8 * (1 + ctx.fmu.vr("r") as usize);
+    let r = TIME_AT + 8 * (1 + ctx.fmu.vr("r").unwrap() as usize);
     for (what, bytes) in [
         ("fatal", reseal(STATE_CODE_AT, &[6])),
         ("NaN time", reseal(TIME_AT, &f64::NAN.to_le_bytes())),
@@ -1810,9 +1672,9 @@ fn resealed_buffers_with_impossible_content_are_refused() {
     }
     // The control: resealing without a change is accepted.
     let same = reseal(STATE_CODE_AT, &[good[STATE_CODE_AT]]);
-    let loaded = instance.deserialize(&same);
-    instance.free_state(loaded);
-    instance.free_state(state);
+    let loaded = instance.deserialize(&same).unwrap();
+    instance.free_state(loaded).unwrap();
+    instance.free_state(state).unwrap();
 }
 
 /// A refused fmi2SetFMUstate (the saved model state does not fit: a chamber pressure of 0 Pa in
@@ -1821,31 +1683,31 @@ fn resealed_buffers_with_impossible_content_are_refused() {
 #[test]
 fn a_refused_set_fmu_state_leaves_the_model_as_it_was() {
     let ctx = Ctx::new("ActuatorNonlinear");
-    let (v, f) = (ctx.fmu.vr("V"), ctx.fmu.vr("F"));
+    let (v, f) = (ctx.fmu.vr("V").unwrap(), ctx.fmu.vr("F").unwrap());
     let run = |instance: &mut support::Instance, from: usize| -> Vec<f64> {
         (from..from + 20)
             .map(|k| {
-                instance.set(&[v], &[0.5]);
-                instance.step(k as f64 * 1e-3, 1e-3);
-                instance.get(f)
+                instance.set(&[v], &[0.5]).unwrap();
+                instance.step(k as f64 * 1e-3, 1e-3).unwrap();
+                instance.get(f).unwrap()
             })
             .collect()
     };
     let (mut control, mut refused) = (initialized(&ctx), initialized(&ctx));
     assert_eq!(run(&mut control, 0), run(&mut refused, 0));
-    let state = refused.get_state();
-    let mut bytes = refused.serialize(state);
+    let state = refused.get_state().unwrap();
+    let mut bytes = refused.serialize(&state).unwrap();
     let nv = ctx.vars.len();
     let pi = TIME_AT + 8 * (1 + nv + 3);
     bytes[pi..pi + 8].copy_from_slice(&0.0f64.to_le_bytes());
     let body = bytes.len() - CHECKSUM;
     let sum = models::fmi2::info::fnv1a_128(&bytes[..body]) as u64;
     bytes[body..].copy_from_slice(&sum.to_le_bytes());
-    let bad = refused.deserialize(&bytes);
+    let bad = refused.deserialize(&bytes).unwrap();
     // SAFETY: a live instance, a handle it gave.
-    assert_eq!(unsafe { (ctx.fmu.api.set_fmu_state)(refused.component, bad) }, ERROR, "{}", refused.log());
+    assert_eq!(unsafe { (ctx.fmu.api.set_fmu_state)(refused.component, bad.as_ptr()) }, ERROR, "{}", refused.log());
     assert!(last_error(&refused).contains("does not fit this model"), "{}", last_error(&refused));
     assert_eq!(run(&mut refused, 20), run(&mut control, 20), "the refused restore changed the run");
-    refused.free_state(bad);
-    refused.free_state(state);
+    refused.free_state(bad).unwrap();
+    refused.free_state(state).unwrap();
 }

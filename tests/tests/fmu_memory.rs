@@ -1,5 +1,5 @@
 //! Memory and isolation of the exported FMUs, through the C ABI as a tool uses it (`dlopen` of the
-//! binary inside the unpacked FMU, see `tests/examples/support/mod.rs`):
+//! binary inside the unpacked FMU: `exporter::host`, through `tests/examples/support/mod.rs`):
 //!
 //! - 10,000 instance life cycles of each of the four FMUs leave the resident memory flat: less
 //!   than [`RSS_BOUND`] growth between cycle 100 and cycle 10,100;
@@ -35,7 +35,7 @@ fn unpacked() -> &'static [(String, PathBuf)] {
     static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
     DIRS.get_or_init(|| {
         let base = e2e::fmu_dir().join("unpacked");
-        ALL_FMUS.iter().map(|name| (name.to_string(), unpack(&fmu_path(name), &base.join(name)))).collect()
+        ALL_FMUS.iter().map(|name| (name.to_string(), unpack(&fmu_path(name), &base.join(name)).unwrap())).collect()
     })
 }
 
@@ -48,23 +48,18 @@ fn unpacked_dir(name: &str) -> PathBuf {
 fn cycle(fmu: &Fmu, io: &Io, k: usize) -> f64 {
     let (inputs, values, output) = (&io.inputs, &io.values, io.output);
     let mut instance = fmu.instantiate(&format!("cycle-{k}"), false).unwrap_or_else(|e| panic!("cycle {k}: {e}"));
-    instance.set(&io.parameters.0, &io.parameters.1);
-    instance.initialize(0.0, Some(1.0));
+    instance.set(&io.parameters.0, &io.parameters.1).unwrap();
+    instance.initialize(0.0, Some(1.0)).unwrap();
     let mut t = 0.0;
     let mut sum = 0.0;
     for _ in 0..10 {
-        instance.set(inputs, values);
-        instance.step(t, 1e-3);
+        instance.set(inputs, values).unwrap();
+        instance.step(t, 1e-3).unwrap();
         t += 1e-3;
-        sum += instance.get(output);
+        sum += instance.get(output).unwrap();
     }
-    let state = instance.get_state();
-    let bytes = instance.serialize(state);
-    let loaded = instance.deserialize(&bytes);
-    instance.set_state(loaded);
-    instance.free_state(state);
-    instance.free_state(loaded);
-    instance.terminate();
+    support::save_and_restore(&mut instance);
+    instance.terminate().unwrap();
     sum
 }
 
@@ -78,19 +73,15 @@ struct Io {
 
 fn io(fmu: &Fmu) -> Io {
     let none = (vec![], vec![]);
+    let vr = |name: &str| fmu.vr(name).unwrap();
     if fmu.has("V") {
-        Io { inputs: vec![fmu.vr("V")], values: vec![0.5], parameters: none, output: fmu.vr("F") }
+        Io { inputs: vec![vr("V")], values: vec![0.5], parameters: none, output: vr("F") }
     } else if fmu.has("y") {
-        Io {
-            inputs: vec![fmu.vr("r"), fmu.vr("y")],
-            values: vec![1000.0, 200.0],
-            parameters: none,
-            output: fmu.vr("u"),
-        }
+        Io { inputs: vec![vr("r"), vr("y")], values: vec![1000.0, 200.0], parameters: none, output: vr("u") }
     } else {
         // The reference source has no inputs: a sine on its step, so the output moves each step.
-        let parameters = (vec![fmu.vr("sine_amplitude"), fmu.vr("sine_frequency")], vec![50.0, 20.0]);
-        Io { inputs: vec![], values: vec![], parameters, output: fmu.vr("r") }
+        let parameters = (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![50.0, 20.0]);
+        Io { inputs: vec![], values: vec![], parameters, output: vr("r") }
     }
 }
 
@@ -99,7 +90,7 @@ fn ten_thousand_life_cycles_keep_the_resident_memory_flat() {
     let _serial = serial();
     let mut failures = Vec::new();
     for (name, dir) in unpacked() {
-        let fmu = Fmu::load(dir);
+        let fmu = Fmu::load(dir).unwrap();
         let io = io(&fmu);
         let first = cycle(&fmu, &io, 0);
         for k in 1..WARM_UP {
@@ -157,16 +148,16 @@ fn run_instances(
     let Io { inputs, output, .. } = io(fmu);
     let mut outputs = vec![Vec::with_capacity(steps); n];
     let step = |instance: &mut support::Instance, i: usize, k: usize, out: &mut Vec<f64>| {
-        instance.set(&inputs, &input(i, k));
-        instance.step(k as f64 * 1e-3, 1e-3);
-        out.push(instance.get(output));
+        instance.set(&inputs, &input(i, k)).unwrap();
+        instance.step(k as f64 * 1e-3, 1e-3).unwrap();
+        out.push(instance.get(output).unwrap());
     };
     if interleaved {
         let mut instances: Vec<_> = (0..n).map(|i| fmu.instantiate(&format!("together-{i}"), false).unwrap()).collect();
         for (i, instance) in instances.iter_mut().enumerate() {
             let (vrs, values) = parameters(i);
-            instance.set(&vrs, &values);
-            instance.initialize(0.0, None);
+            instance.set(&vrs, &values).unwrap();
+            instance.initialize(0.0, None).unwrap();
         }
         for k in 0..steps {
             for (i, instance) in instances.iter_mut().enumerate() {
@@ -177,8 +168,8 @@ fn run_instances(
         for (i, out) in outputs.iter_mut().enumerate() {
             let mut instance = fmu.instantiate(&format!("alone-{i}"), false).unwrap();
             let (vrs, values) = parameters(i);
-            instance.set(&vrs, &values);
-            instance.initialize(0.0, None);
+            instance.set(&vrs, &values).unwrap();
+            instance.initialize(0.0, None).unwrap();
             for k in 0..steps {
                 step(&mut instance, i, k, out);
             }
@@ -189,7 +180,7 @@ fn run_instances(
 
 fn alternate_equals_alone(name: &str, input: &dyn Fn(usize, usize) -> Vec<f64>, parameters: Parameters) {
     let _serial = serial();
-    let fmu = Fmu::load(&unpacked_dir(name));
+    let fmu = Fmu::load(&unpacked_dir(name)).unwrap();
     let steps = 1000;
     let together = run_instances(&fmu, 2, steps, true, input, parameters);
     let alone = run_instances(&fmu, 2, steps, false, input, parameters);
@@ -250,8 +241,8 @@ fn no_parameters(_: usize) -> (Vec<u32>, Vec<f64>) {
 #[test]
 fn two_force_reference_instances_stepped_alternately_equal_each_alone() {
     // No inputs: the two instances differ by their parameters (a sine, a ramp and a multi-step).
-    let fmu = Fmu::load(&unpacked_dir("ForceReference"));
-    let vr = |n: &str| fmu.vr(n);
+    let fmu = Fmu::load(&unpacked_dir("ForceReference")).unwrap();
+    let vr = |n: &str| fmu.vr(n).unwrap();
     let sine = (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![80.0, 3.0]);
     let ramp = (
         vec![

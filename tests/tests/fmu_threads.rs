@@ -29,7 +29,7 @@ fn unpacked(name: &str) -> PathBuf {
     static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
     let dirs = DIRS.get_or_init(|| {
         let base = e2e::fmu_dir().join("unpacked-threads");
-        ALL_FMUS.iter().map(|n| (n.to_string(), support::unpack(&fmu_path(n), &base.join(n)))).collect()
+        ALL_FMUS.iter().map(|n| (n.to_string(), support::unpack(&fmu_path(n), &base.join(n)).unwrap())).collect()
     });
     dirs.iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
 }
@@ -45,27 +45,28 @@ struct Plan {
 
 fn plan(fmu: &Fmu, i: usize) -> Plan {
     let amplitude = 1.0 + i as f64;
+    let vr = |name: &str| fmu.vr(name).unwrap();
     let outputs = ["F", "x", "xsp", "Pi", "Po", "F_contact", "u", "r"]
         .iter()
         .filter(|n| fmu.has(n) && !(fmu.has("y") && **n == "r"))
-        .map(|n| fmu.vr(n))
+        .map(|n| vr(n))
         .collect();
     if fmu.has("V") {
         // A bias and a 2 Hz sine, both scaled: up to 0.56 V, inside the valve's range.
         let input = |a: f64, t: f64| vec![0.02 * a + 0.05 * a * (4.0 * std::f64::consts::PI * t).sin()];
-        Plan { parameters: vec![], inputs: vec![fmu.vr("V")], input, outputs }
+        Plan { parameters: vec![], inputs: vec![vr("V")], input, outputs }
     } else if fmu.has("y") {
         // A reference step and a measured force that moves: the controller saturates for some.
         let input = |a: f64, t: f64| vec![100.0 * a, 50.0 * a * (10.0 * t).sin()];
-        Plan { parameters: vec![], inputs: vec![fmu.vr("r"), fmu.vr("y")], input, outputs }
+        Plan { parameters: vec![], inputs: vec![vr("r"), vr("y")], input, outputs }
     } else {
         // The reference source has no inputs: its parameters differ per instance.
         let parameters = vec![
-            (fmu.vr("step_height"), 100.0 * amplitude),
-            (fmu.vr("sine_amplitude"), 10.0 * amplitude),
-            (fmu.vr("sine_frequency"), 1.0 + 0.5 * i as f64),
-            (fmu.vr("ramp_slope"), amplitude),
-            (fmu.vr("ramp_end"), 2.0),
+            (vr("step_height"), 100.0 * amplitude),
+            (vr("sine_amplitude"), 10.0 * amplitude),
+            (vr("sine_frequency"), 1.0 + 0.5 * i as f64),
+            (vr("ramp_slope"), amplitude),
+            (vr("ramp_end"), 2.0),
         ];
         Plan { parameters, inputs: vec![], input: |_, _| vec![], outputs }
     }
@@ -76,10 +77,10 @@ fn plan(fmu: &Fmu, i: usize) -> Plan {
 fn run(fmu: &Fmu, i: usize, barrier: Option<&Barrier>) -> Vec<f64> {
     let plan = plan(fmu, i);
     let amplitude = 1.0 + i as f64;
-    let mut instance = fmu.instantiate(&format!("thread-{i}"), false).unwrap_or_else(|e| panic!("{e}"));
+    let mut instance = fmu.instantiate(&format!("thread-{i}"), false).unwrap();
     let (vrs, values): (Vec<Vr>, Vec<f64>) = plan.parameters.iter().copied().unzip();
-    instance.set(&vrs, &values);
-    instance.initialize(0.0, None);
+    instance.set(&vrs, &values).unwrap();
+    instance.initialize(0.0, None).unwrap();
     let mut out = Vec::with_capacity(STEPS * plan.outputs.len());
     for k in 0..STEPS {
         if k % MEET == 0
@@ -89,18 +90,18 @@ fn run(fmu: &Fmu, i: usize, barrier: Option<&Barrier>) -> Vec<f64> {
         }
         let t = k as f64 * H;
         if !plan.inputs.is_empty() {
-            instance.set(&plan.inputs, &(plan.input)(amplitude, t));
+            instance.set(&plan.inputs, &(plan.input)(amplitude, t)).unwrap();
         }
-        instance.step(t, H);
-        out.extend(plan.outputs.iter().map(|&vr| instance.get(vr)));
+        instance.step(t, H).unwrap();
+        out.extend(plan.outputs.iter().map(|&vr| instance.get(vr).unwrap()));
     }
-    instance.terminate();
+    instance.terminate().unwrap();
     out
 }
 
 fn threads_equal_sequential(name: &str) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let fmu = Fmu::load(&unpacked(name));
+    let fmu = Fmu::load(&unpacked(name)).unwrap();
     let started = std::time::Instant::now();
     let barrier = Barrier::new(THREADS);
     let together: Vec<Vec<f64>> = std::thread::scope(|s| {
