@@ -45,12 +45,17 @@ pub fn info(actuator: &Actuator) -> ModelInfo {
 #[derive(Default)]
 pub struct ActuatorLinear {
     stepper: Option<Stepper>,
+    /// The 1-norm of the state matrix, for [`super::check_norm_step`] (computed once: every step
+    /// checks it).
+    norm: f64,
 }
 
 impl Model for ActuatorLinear {
     fn initialize(&mut self, values: &[f64], _t: f64) -> Result<(), String> {
         let plant = super::plant_from_values(values, FIRST_PARAM)?;
-        self.stepper = Some(Stepper::new(plant.ss()));
+        let system = plant.ss();
+        self.norm = super::one_norm(&system.a);
+        self.stepper = Some(Stepper::new(system));
         Ok(())
     }
 
@@ -70,10 +75,7 @@ impl Model for ActuatorLinear {
 
     /// Each step integrates exactly over `h`: refuse one too long for that.
     fn check_step(&self, h: f64) -> Result<(), String> {
-        match &self.stepper {
-            Some(s) => super::check_norm_step(super::one_norm(&s.system().a), h, "communicationStepSize"),
-            None => Ok(()),
-        }
+        super::check_norm_step(self.norm, h, "communicationStepSize")
     }
 
     fn state(&self) -> Vec<f64> {
