@@ -1,6 +1,6 @@
 //! The FMI 2.0 co-simulation state machine and everything an FMU does that does not depend on
 //! the model: argument and state checks, logging, value storage, FMU state save/restore and its
-//! byte layout. Pure Rust: the C boundary is in [`super::abi`].
+//! byte layout. Pure Rust: the C boundary is in `super::abi` (feature `fmi`).
 
 use std::collections::HashMap;
 

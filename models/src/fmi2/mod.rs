@@ -4,7 +4,8 @@
 //! - [`info`]: what an FMU declares (variables, units, structure) and its GUID; the exporter
 //!   writes `modelDescription.xml` from it.
 //! - [`instance`]: the state machine, argument checks, logging, value storage, FMU state.
-//! - [`abi`]: the C functions, exported from a cdylib by [`crate::export_fmi2!`].
+//! - `abi` (with the `fmi` feature, which the cdylibs enable): the C functions, exported from a
+//!   cdylib by the `export_fmi2!` macro.
 //!
 //! The models themselves are in [`crate::fmu`].
 
