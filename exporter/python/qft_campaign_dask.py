@@ -15,12 +15,13 @@ rows in sample order, numbers as Python's repr(float) (shortest round trip; `nan
 The loop of one sample, the same as the Rust runner's so that both agree to rounding: the
 controller (QftController, its default parameters = the design) and the plant (campaign.json's
 `plant_fmu`) are instantiated, the plant's ten parameters are set to the sample's values,
-setupExperiment(0, t_end), initialisation mode is entered and left on both. With n =
+setupExperiment(0, n dt), initialisation mode is entered and left on both. With n =
 round(t_end/dt), for k = 0..n: t = k dt, y_k = plant output F; after y_n stop; else the
 controller gets r = amplitude and y = y_k (one setReal), u is read at once (direct feedthrough),
 the plant gets V = u, and the controller then the plant do a step (t, dt).
 
-Metrics of y_0..y_n (t_k = k dt, r = amplitude):
+Metrics of y_0..y_n (t_k = k dt, r = amplitude; a negative step is measured as its mirror image,
+y times the step's sign against |r|, as the Rust runner does):
   overshoot_pct         max(0, max y - r) / r * 100
   rise_time_s           t of the first y_k >= 0.9 r minus t of the first y_k >= 0.1 r (NaN: never 0.9 r)
   settling_time_s       t_{j+1}, j the last k with |y_k - r| > 0.02 r; 0 if none; NaN if j = n
@@ -212,22 +213,26 @@ def fmu_paths(campaign_dir, settings):
 
 
 def metrics(y, amplitude, dt):
-    """(overshoot_pct, rise_time_s, settling_time_s, steady_state_error_N) of y_0..y_n."""
-    r = amplitude
+    """(overshoot_pct, rise_time_s, settling_time_s, steady_state_error_N) of y_0..y_n. A negative
+    step is measured as its mirror image: y times the step's sign against |amplitude|; the
+    steady-state error stays amplitude - y_n."""
+    sign = math.copysign(1.0, amplitude)
+    r = abs(amplitude)
+    m = [sign * v for v in y]
     n = len(y) - 1
-    overshoot = max(0.0, max(y) - r) / r * 100.0
-    k10 = next((k for k, v in enumerate(y) if v >= 0.1 * r), None)
-    k90 = next((k for k, v in enumerate(y) if v >= 0.9 * r), None)
+    overshoot = max(0.0, max(m) - r) / r * 100.0
+    k10 = next((k for k, v in enumerate(m) if v >= 0.1 * r), None)
+    k90 = next((k for k, v in enumerate(m) if v >= 0.9 * r), None)
     rise = math.nan if k90 is None else k90 * dt - k10 * dt  # k10 <= k90 exists whenever k90 does
     band = 0.02 * r
-    j = next((k for k in range(n, -1, -1) if abs(y[k] - r) > band), None)
+    j = next((k for k in range(n, -1, -1) if abs(m[k] - r) > band), None)
     if j is None:
         settling = 0.0
     elif j == n:
         settling = math.nan
     else:
         settling = (j + 1) * dt
-    return overshoot, rise, settling, r - y[n]
+    return overshoot, rise, settling, amplitude - y[n]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -337,7 +342,8 @@ def simulate(controller, plant, values, amplitude, t_end, dt, n, name="sample", 
         names = list(PARAMS)
         p.setReal([pvr[k] for k in names], [float(values[k]) for k in names])
         for s in (c, p):
-            s.setupExperiment(startTime=0.0, stopTime=t_end)
+            # The run ends at n dt, the last communication point (t_end rounded to whole steps).
+            s.setupExperiment(startTime=0.0, stopTime=n * dt)
             s.enterInitializationMode()
             s.exitInitializationMode()
         # Preallocated arrays and fmpy's checked low-level calls: the loop costs little more

@@ -23,7 +23,8 @@
 //!
 //! With `--plan-only` it stops after `plan.csv`, for running the plan elsewhere:
 //! `exporter/python/qft_campaign_dask.py DIR` runs the same plan on a Dask cluster with fmpy and
-//! writes the same CSV.
+//! writes a CSV with the same columns and values (Python spells some numbers differently:
+//! `3e-05` for `3e-5`, `nan` for `NaN`).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -152,6 +153,9 @@ struct Settings {
     plant: String,
 }
 
+/// The most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
 /// Refuses flag values that cannot give a meaningful run, naming the flag.
 fn check(args: &Args) -> Result<(), InputError> {
     let flag = |flag, value: String, allowed| Err(InputError::Flag { flag, value, allowed });
@@ -165,8 +169,11 @@ fn check(args: &Args) -> Result<(), InputError> {
     if args.samples == 0 && args.no_vertices {
         return flag("samples", "0".into(), "with --no-vertices the plan needs at least one sample");
     }
-    if args.threads == Some(0) {
-        return flag("threads", "0".into(), "give at least one thread, or leave it out for one per core");
+    if let Some(n) = args.threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
+        return flag("threads", n.to_string(), "give 1 to 1024 threads, or leave it out for one per core");
+    }
+    if args.step.steps() == 0 {
+        return flag("t-end", args.step.t_end.to_string(), "give an end time of at least one --dt step");
     }
     Ok(())
 }
@@ -209,9 +216,11 @@ fn simulate(
     let mut k_fmu = controller.instantiate("controller", false)?;
     let mut g_fmu = plant.instantiate("plant", false)?;
     g_fmu.set(&wiring.parameters, &sample.values)?;
-    k_fmu.initialize(0.0, Some(s.step.t_end))?;
-    g_fmu.initialize(0.0, Some(s.step.t_end))?;
+    // The run ends at n dt, the last communication point (t_end rounded to whole steps).
     let n = s.step.steps();
+    let stop = n as f64 * s.step.dt;
+    k_fmu.initialize(0.0, Some(stop))?;
+    g_fmu.initialize(0.0, Some(stop))?;
     let mut force = Vec::with_capacity(n + 1);
     for k in 0..=n {
         let y = g_fmu.get(wiring.f)?;
@@ -231,11 +240,39 @@ fn simulate(
     Ok(force)
 }
 
-/// The figures of one sample, or why its run failed.
-type Outcome = Result<StepInfo, HostError>;
+/// The figures of one sample; `None` when its run failed.
+type Outcome = Option<StepInfo>;
 
-/// A folder removed when dropped: the FMUs unpacked for the run.
+/// The runs that failed: how many, and the first (lowest sample number) with its error. Only the
+/// first error is kept: a systematic failure would otherwise hold one log per run.
+#[derive(Default)]
+struct Failures {
+    count: usize,
+    first: Option<(usize, HostError)>,
+}
+
+impl Failures {
+    fn add(&mut self, i: usize, e: HostError) {
+        self.count += 1;
+        if self.first.as_ref().is_none_or(|(j, _)| i < *j) {
+            self.first = Some((i, e));
+        }
+    }
+}
+
+/// A folder of this process's own, made afresh (mode 0700, never one that exists), removed when
+/// dropped: the FMUs unpacked for the run.
 struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new() -> Result<Scratch, CampaignError> {
+        use std::os::unix::fs::DirBuilderExt;
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+        let dir = std::env::temp_dir().join(format!("qft-campaign-{}-{nanos:x}", std::process::id()));
+        std::fs::DirBuilder::new().mode(0o700).create(&dir).map_err(write_error(&dir))?;
+        Ok(Scratch(dir))
+    }
+}
 
 impl Drop for Scratch {
     fn drop(&mut self) {
@@ -244,8 +281,8 @@ impl Drop for Scratch {
 }
 
 /// Runs every sample of `plan` through the FMUs in `fmus`, on the current rayon pool.
-fn run_plan(plan: &[Sample], fmus: &Path, s: &Settings) -> Result<Vec<Outcome>, CampaignError> {
-    let scratch = Scratch(std::env::temp_dir().join(format!("qft-campaign-{}", std::process::id())));
+fn run_plan(plan: &[Sample], fmus: &Path, s: &Settings) -> Result<(Vec<Outcome>, Failures), CampaignError> {
+    let scratch = Scratch::new()?;
     let load = |name: &str| -> Result<Fmu, HostError> {
         Fmu::load(&unpack(&fmus.join(format!("{name}.fmu")), &scratch.0.join(name))?)
     };
@@ -255,15 +292,20 @@ fn run_plan(plan: &[Sample], fmus: &Path, s: &Settings) -> Result<Vec<Outcome>, 
     let bar = ProgressBar::new(plan.len() as u64).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} samples, {per_sec}, {eta} left").expect("a valid template"),
     );
+    let failures = std::sync::Mutex::new(Failures::default());
     let outcomes = plan
         .par_iter()
+        .enumerate()
         .progress_with(bar)
-        .map(|sample| {
-            let force = simulate(&controller, &plant, &wiring, sample, s)?;
-            Ok(StepInfo::of(&times, &force, s.step.amplitude))
+        .map(|(i, sample)| match simulate(&controller, &plant, &wiring, sample, s) {
+            Ok(force) => Some(StepInfo::of(&times, &force, s.step.amplitude)),
+            Err(e) => {
+                failures.lock().unwrap_or_else(|p| p.into_inner()).add(i, e);
+                None
+            }
         })
         .collect();
-    Ok(outcomes)
+    Ok((outcomes, failures.into_inner().unwrap_or_else(|p| p.into_inner())))
 }
 
 const HEADER: &str = "sample,kind,ke,Ks,Kp,C,d,ma,Ai,Ao,ksp,tau";
@@ -295,8 +337,8 @@ fn campaign_csv(plan: &[Sample], outcomes: &[Outcome]) -> String {
 /// `[overshoot %, rise s, settling s, steady-state error N]`, NaN for a failed run.
 fn figures(outcome: &Outcome) -> [f64; 4] {
     match outcome {
-        Ok(i) => [i.overshoot_pct, i.rise_time, i.settling_time, i.steady_state_error],
-        Err(_) => [f64::NAN; 4],
+        Some(i) => [i.overshoot_pct, i.rise_time, i.settling_time, i.steady_state_error],
+        None => [f64::NAN; 4],
     }
 }
 
@@ -324,8 +366,23 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
     if s.vertices {
         plan.extend(vertices(&actuator));
     }
+    // Built before anything is written, so a pool the system refuses leaves no files behind.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build().map_err(|_| {
+        InputError::Flag {
+            flag: "threads",
+            value: args.threads.map_or("(one per core)".into(), |n| n.to_string()),
+            allowed: "the system refused to start that many threads; give fewer",
+        }
+    })?;
     let fmus = args.out.join("fmus");
     export_fmus(&design, &actuator, &fmus)?;
+    // The results of an earlier campaign in this folder would not match the new plan.
+    for stale in ["campaign.csv", "campaign.html"] {
+        let path = args.out.join(stale);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(write_error(&path))?;
+        }
+    }
     let json = serde_json::to_string_pretty(&s).expect("plain settings serialise");
     for (name, text) in [("campaign.json", json), ("plan.csv", plan_csv(&plan))] {
         println!("wrote {}", write_atomic(&args.out, name, &text)?.display());
@@ -334,26 +391,17 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
         return Ok(ExitCode::SUCCESS);
     }
     let start = Instant::now();
-    let outcomes = match args.threads {
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .expect("a thread pool of n >= 1 threads")
-            .install(|| run_plan(&plan, &fmus, &s))?,
-        None => run_plan(&plan, &fmus, &s)?,
-    };
+    let (outcomes, failures) = pool.install(|| run_plan(&plan, &fmus, &s))?;
     let seconds = start.elapsed().as_secs_f64();
     let html = campaign_html(&plan, &outcomes, &s, seconds);
     for (name, text) in [("campaign.csv", campaign_csv(&plan, &outcomes)), ("campaign.html", html)] {
         println!("wrote {}", write_atomic(&args.out, name, &text)?.display());
     }
     print!("{}", summary(&plan, &outcomes, seconds));
-    let failed: Vec<(usize, &HostError)> =
-        outcomes.iter().enumerate().filter_map(|(i, o)| o.as_ref().err().map(|e| (i, e))).collect();
-    if let Some((i, e)) = failed.first() {
+    if let Some((i, e)) = &failures.first {
         eprintln!(
             "qft: {} of {} runs failed (figures NaN in the CSV); the first, sample {i}: {e}",
-            failed.len(),
+            failures.count,
             plan.len()
         );
         return Ok(ExitCode::from(1));
@@ -366,7 +414,9 @@ fn statistics(values: &[f64]) -> Option<(f64, f64, f64, usize)> {
     let mut finite: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
     finite.sort_by(f64::total_cmp);
     let (first, last) = (*finite.first()?, *finite.last()?);
-    Some((first, finite[finite.len() / 2], last, values.len() - finite.len()))
+    let n = finite.len();
+    let median = if n % 2 == 1 { finite[n / 2] } else { 0.5 * (finite[n / 2 - 1] + finite[n / 2]) };
+    Some((first, median, last, values.len() - n))
 }
 
 /// The figures' names with units, in [`figures`] order.
@@ -473,12 +523,13 @@ fn campaign_html(plan: &[Sample], outcomes: &[Outcome], s: &Settings, seconds: f
              <th>max</th><th>not set</th></tr>\n";
     let columns = columns(outcomes);
     for (name, column) in FIGURE_NAMES.iter().zip(&columns) {
-        if let Some((lo, mid, hi, bad)) = statistics(column) {
-            let _ = writeln!(
+        let _ = match statistics(column) {
+            Some((lo, mid, hi, bad)) => writeln!(
                 body,
                 "<tr><td>{name}</td><td>{lo:.5}</td><td>{mid:.5}</td><td>{hi:.5}</td><td>{bad}</td></tr>"
-            );
-        }
+            ),
+            None => writeln!(body, "<tr><td>{name}</td><td>-</td><td>-</td><td>-</td><td>{}</td></tr>", column.len()),
+        };
     }
     body += "</table>\n<p>Not set: rise time when the force never reached 90% of the step, settling time when it \
              was still outside the 2% band at the end, every figure when the run failed.</p></section>\n";
@@ -542,6 +593,7 @@ mod tests {
     #[test]
     fn statistics_ignore_values_that_are_not_set() {
         assert_eq!(statistics(&[3.0, f64::NAN, 1.0, 2.0]), Some((1.0, 2.0, 3.0, 1)));
+        assert_eq!(statistics(&[4.0, 1.0]), Some((1.0, 2.5, 4.0, 0)));
         assert_eq!(statistics(&[f64::NAN]), None);
     }
 }

@@ -344,8 +344,10 @@ fn read_description(xml: &str) -> Result<Description, String> {
     })
 }
 
-/// An unpacked FMU with its binary loaded. It is `Sync`: instances of it may live on many threads
-/// at once (each instance on one thread).
+/// An unpacked FMU with its binary loaded. It is `Sync`, so instances may live on many threads at
+/// once (each instance on one thread); that is sound only for FMUs that allow it (FMI 2.0:
+/// `canBeInstantiatedOnlyOncePerProcess` false and no global state), as this project's FMUs do.
+/// The host does not read that flag.
 pub struct Fmu {
     pub model_identifier: String,
     pub guid: String,
@@ -503,12 +505,23 @@ impl State {
 
 /// One live FMU instance; freed (`fmi2FreeInstance`) on drop.
 pub struct Instance<'a> {
-    pub fmu: &'a Fmu,
-    pub component: Component,
+    // Private: `Drop` hands them to fmi2FreeInstance, so safe code must not swap them.
+    fmu: &'a Fmu,
+    component: Component,
     callbacks: Callbacks,
 }
 
-impl Instance<'_> {
+impl<'a> Instance<'a> {
+    /// The FMU this instance belongs to.
+    pub fn fmu(&self) -> &'a Fmu {
+        self.fmu
+    }
+
+    /// The instance's handle, for calling [`Api`] functions the methods do not cover.
+    pub fn component(&self) -> Component {
+        self.component
+    }
+
     /// What the instance has logged so far.
     pub fn log(&self) -> String {
         self.callbacks.log()
@@ -628,6 +641,14 @@ impl Instance<'_> {
         let status =
             unsafe { (self.fmu.api.deserialize_fmu_state)(self.component, bytes.as_ptr(), bytes.len(), &mut state) };
         self.check(status, || "fmi2DeSerializeFMUstate".into())?;
+        if state.is_null() {
+            return Err(HostError::Call {
+                model: self.fmu.model_identifier.clone(),
+                call: "fmi2DeSerializeFMUstate (fmi2OK with a null state)".into(),
+                status,
+                log: self.log(),
+            });
+        }
         Ok(State(state))
     }
 }

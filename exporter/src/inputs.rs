@@ -102,8 +102,8 @@ impl PlantArgs {
 /// The reference step and its sampling, shared by `qft step` and `qft campaign`.
 #[derive(Args, Debug, Clone, Copy, serde::Serialize)]
 pub struct StepArgs {
-    /// Reference step, N.
-    #[arg(long, value_name = "N", default_value_t = 1000.0)]
+    /// Reference step, N (negative for a step down).
+    #[arg(long, value_name = "N", default_value_t = 1000.0, allow_negative_numbers = true)]
     pub amplitude: f64,
     /// End time, s.
     #[arg(long, value_name = "S", default_value_t = 3.0)]

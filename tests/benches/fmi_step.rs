@@ -33,8 +33,8 @@ fn median(mut xs: Vec<f64>) -> f64 {
 
 /// `steps` raw `fmi2DoStep` calls from `*t`, inputs held; returns the wall time in ns per call.
 fn time_steps(instance: &mut Instance, t: &mut f64, steps: usize) -> f64 {
-    let do_step = instance.fmu.api.do_step;
-    let c = instance.component;
+    let do_step = instance.fmu().api.do_step;
+    let c = instance.component();
     let mut worst = OK;
     let started = Instant::now();
     for _ in 0..steps {

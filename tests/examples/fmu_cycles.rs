@@ -79,7 +79,7 @@ fn run(fmu: &Fmu, cycles: usize, steps: usize) -> f64 {
         let mut refused: support::FmuState = std::ptr::null_mut();
         // SAFETY: a live instance and a readable buffer.
         let status = unsafe {
-            (fmu.api.deserialize_fmu_state)(instance.component, corrupted.as_ptr(), corrupted.len(), &mut refused)
+            (fmu.api.deserialize_fmu_state)(instance.component(), corrupted.as_ptr(), corrupted.len(), &mut refused)
         };
         assert_eq!(status, ERROR, "a corrupted FMU state buffer must be refused with fmi2Error");
         instance.step(t, h).unwrap();

@@ -55,7 +55,10 @@ LINEAR = {"args": ("--samples", 12, "--no-vertices"), "settings": {
 NONLINEAR = {"args": ("--nonlinear", "--samples", 4, "--no-vertices", "--amplitude", 500, "--t-end", 2, "--dt", 0.002),
              "settings": {"plant_fmu": "ActuatorNonlinear", "amplitude": 500.0, "t_end": 2.0, "dt": 0.002,
                           "samples": 4, "vertices": False}}
-CASES = {"linear": LINEAR, "nonlinear": NONLINEAR}
+# A negative step: both runners measure it as its mirror image.
+NEGATIVE = {"args": ("--samples", 3, "--no-vertices", "--amplitude", -800, "--seed", 5), "settings": {
+    "plant_fmu": "ActuatorLinear", "amplitude": -800.0, "t_end": 3.0, "dt": 0.001, "samples": 3, "vertices": False}}
+CASES = {"linear": LINEAR, "nonlinear": NONLINEAR, "negative": NEGATIVE}
 # test_fmu_loop.py bounds |F_fmpy - F_rust| of the linear loop by 0.5% of the step at every
 # sample (it measures about 0.1% for the nominal plant, 0.14% at box corners).
 COSIM_BOUND = 0.005
@@ -75,10 +78,6 @@ def runner():
 
 def run_rust_campaign(out, *args):
     p = fs.run_qft("campaign", *args, "--out", out)
-    if p.returncode != 0:
-        h = fs.run_qft("campaign", "--help")
-        if h.returncode != 0:
-            pytest.fail(f"the qft program has no `campaign` subcommand yet:\n{h.stderr.strip()}", pytrace=False)
     assert p.returncode == 0, f"qft campaign {' '.join(map(str, args))} --out {out} exited {p.returncode}:\n{p.stderr}{p.stdout}"
     return out
 
@@ -184,13 +183,7 @@ def test_latin_hypercube(campaigns):
 
 def test_vertices_plan(tmp_path):
     """With the vertices on, plan.csv holds all 2^10 min/max corners of the box, once each."""
-    p = fs.run_qft("campaign", "--samples", 0, "--plan-only", "--out", tmp_path / "v0")
-    folder = tmp_path / "v0"
-    samples = 0
-    if p.returncode == 2:  # --samples 0 refused: one Latin hypercube sample beside the corners
-        folder, samples = run_rust_campaign(tmp_path / "v1", "--samples", 1, "--plan-only"), 1
-    else:
-        assert p.returncode == 0, f"qft campaign --samples 0 --plan-only exited {p.returncode}:\n{p.stderr}{p.stdout}"
+    folder, samples = run_rust_campaign(tmp_path / "v0", "--samples", 0, "--plan-only"), 0
     assert not (folder / "campaign.csv").exists(), "--plan-only wrote campaign.csv"
     doc = json.loads((folder / "campaign.json").read_text())
     assert doc.get("vertices") is True and doc.get("samples") == samples, doc

@@ -1,6 +1,6 @@
 //! `qft campaign` as a user runs it: the closed loop co-simulated through the exported FMUs for
 //! each sample of the plan must give the figures of the continuous-time loop of the same plant
-//! (`qft step --plant`, with the sample as the plant's nominal), linear and nonlinear; the plan
+//! (`qft step --plant`, with the sample as the plant's nominal; the nonlinear one exactly); the plan
 //! holds the Latin hypercube samples and the 1024 vertices; the figures do not depend on the
 //! number of threads; bad flags are refused naming the flag.
 
@@ -143,7 +143,7 @@ fn vertices_through_the_fmus_match_the_continuous_loop_of_the_same_plant() {
 }
 
 #[test]
-fn nonlinear_samples_match_the_continuous_nonlinear_loop() {
+fn nonlinear_samples_equal_the_rust_nonlinear_loop() {
     let dir = scratch("nonlinear");
     campaign(&dir, &["--samples", "2", "--no-vertices", "--nonlinear"]);
     let settings: serde_json::Value =
@@ -151,9 +151,15 @@ fn nonlinear_samples_match_the_continuous_nonlinear_loop() {
     assert_eq!(settings["plant_fmu"], "ActuatorNonlinear");
     let (_, rows) = csv(&dir.join("campaign.csv"));
     assert_eq!(rows.len(), 2);
-    // fmpy's nonlinear loop differs from `qft step --nonlinear` by 0.28% of the step (README).
+    // `qft step --nonlinear` runs the same compensator and actuator code at the same
+    // communication step, the force of each instant fed back at once, as the campaign's loop
+    // through the FMUs does: the figures are the same to rounding.
     for row in &rows {
-        assert_agree(row, &Continuous::of(&values(row), &dir, true), 0.4);
+        let c = Continuous::of(&values(row), &dir, true).info;
+        let want = [c.overshoot_pct, c.rise_time, c.settling_time, c.steady_state_error];
+        for (got, want) in figures(row).iter().zip(want) {
+            assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "sample {}: {got} vs {want}", row[0]);
+        }
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -168,6 +174,16 @@ fn the_figures_do_not_depend_on_the_number_of_threads() {
     for d in [one, many] {
         std::fs::remove_dir_all(d).unwrap();
     }
+}
+
+#[test]
+fn an_end_time_between_steps_runs_to_the_nearest_whole_step() {
+    // 1 s at 0.4 s rounds to 3 steps: the FMUs are set up to stop at 1.2 s, not at 1 s.
+    let dir = scratch("rounded");
+    campaign(&dir, &["--samples", "1", "--no-vertices", "--t-end", "1", "--dt", "0.4"]);
+    let (_, rows) = csv(&dir.join("campaign.csv"));
+    assert!(figures(&rows[0])[3].is_finite(), "{:?}", rows[0]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -194,6 +210,8 @@ fn bad_flags_exit_2_naming_the_flag() {
         (vec!["--amplitude", "NaN"], "--amplitude NaN"),
         (vec!["--samples", "0", "--no-vertices"], "--samples 0"),
         (vec!["--threads", "0"], "--threads 0"),
+        (vec!["--threads", "5000"], "--threads 5000"),
+        (vec!["--t-end", "0.0001"], "--t-end 0.0001"),
         (vec!["--plant", "/nonexistent/plant.toml"], "/nonexistent/plant.toml"),
     ] {
         let mut all = vec!["campaign", "--out", d];

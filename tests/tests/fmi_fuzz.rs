@@ -672,7 +672,7 @@ fn state_of_code(code: u8) -> Option<St> {
 
 impl<'a> Run<'a> {
     fn component(&self) -> Component {
-        self.instance.component
+        self.instance.component()
     }
 
     /// Runs one FMI call under the watchdog.
@@ -1540,7 +1540,7 @@ fn a_step_too_long_to_integrate_is_refused_not_hung() {
     for name in ["ActuatorLinear", "QftController"] {
         let ctx = Ctx::new(name);
         let mut instance = initialized(&ctx);
-        let c = instance.component;
+        let c = instance.component();
         let started = Instant::now();
         // SAFETY: a live instance.
         let status = unsafe { (ctx.fmu.api.do_step)(c, 0.0, 1e300, 1) };
@@ -1564,12 +1564,12 @@ fn controller_coefficients_too_large_to_step_are_refused_not_hung() {
     instance.initialize(0.0, None).unwrap();
     let started = Instant::now();
     // SAFETY: a live instance.
-    assert_eq!(unsafe { (api.do_step)(instance.component, 0.0, 1e-3, 1) }, ERROR);
+    assert_eq!(unsafe { (api.do_step)(instance.component(), 0.0, 1e-3, 1) }, ERROR);
     assert!(started.elapsed() < Duration::from_secs(5), "the refusal took {:?}", started.elapsed());
     assert!(last_error(&instance).contains("too long to integrate exactly"), "{}", last_error(&instance));
     let mut overflowing = ctx.fmu.instantiate("regression", false).unwrap();
     overflowing.set(&[f_num, f_den], &[f64::MAX, f64::MAX]).unwrap();
-    let c = overflowing.component;
+    let c = overflowing.component();
     // SAFETY: a live instance.
     unsafe {
         assert_eq!((api.enter_initialization_mode)(c), OK);
@@ -1584,7 +1584,7 @@ fn a_refused_serialized_size_names_its_own_function() {
     let instance = initialized(&ctx);
     let mut size = 0;
     // SAFETY: a live instance; a handle it never gave.
-    let status = unsafe { (ctx.fmu.api.serialized_fmu_state_size)(instance.component, 42 as FmuState, &mut size) };
+    let status = unsafe { (ctx.fmu.api.serialized_fmu_state_size)(instance.component(), 42 as FmuState, &mut size) };
     assert_eq!(status, ERROR);
     assert!(last_error(&instance).contains("logStatusError: fmi2SerializedFMUstateSize:"), "{}", instance.log());
 }
@@ -1596,7 +1596,7 @@ fn status_queries_check_their_arguments() {
     let ctx = Ctx::new("ActuatorLinear");
     let mut instance = initialized(&ctx);
     instance.step(0.0, 1e-3).unwrap();
-    let c = instance.component;
+    let c = instance.component();
     let (mut t, mut status_value, mut flag) = (0.0, 0, 7);
     // SAFETY: a live instance; the value pointers null or writable.
     unsafe {
@@ -1619,7 +1619,7 @@ fn status_queries_check_their_arguments() {
 fn deserializing_into_an_existing_state_overwrites_it_and_refuses_unknown_ones() {
     let ctx = Ctx::new("ActuatorNonlinear");
     let mut instance = initialized(&ctx);
-    let (api, c) = (ctx.fmu.api, instance.component);
+    let (api, c) = (ctx.fmu.api, instance.component());
     let early = instance.get_state().unwrap();
     let bytes = instance.serialize(&early).unwrap();
     instance.step(0.0, 1e-3).unwrap();
@@ -1665,7 +1665,7 @@ fn resealed_buffers_with_impossible_content_are_refused() {
         let mut handle: FmuState = std::ptr::null_mut();
         // SAFETY: a live instance, a readable buffer.
         let status = unsafe {
-            (ctx.fmu.api.deserialize_fmu_state)(instance.component, bytes.as_ptr(), bytes.len(), &mut handle)
+            (ctx.fmu.api.deserialize_fmu_state)(instance.component(), bytes.as_ptr(), bytes.len(), &mut handle)
         };
         assert_eq!(status, ERROR, "{what}: {}", instance.log());
         assert!(last_error(&instance).contains("refused"), "{what}: {}", last_error(&instance));
@@ -1705,7 +1705,7 @@ fn a_refused_set_fmu_state_leaves_the_model_as_it_was() {
     bytes[body..].copy_from_slice(&sum.to_le_bytes());
     let bad = refused.deserialize(&bytes).unwrap();
     // SAFETY: a live instance, a handle it gave.
-    assert_eq!(unsafe { (ctx.fmu.api.set_fmu_state)(refused.component, bad.as_ptr()) }, ERROR, "{}", refused.log());
+    assert_eq!(unsafe { (ctx.fmu.api.set_fmu_state)(refused.component(), bad.as_ptr()) }, ERROR, "{}", refused.log());
     assert!(last_error(&refused).contains("does not fit this model"), "{}", last_error(&refused));
     assert_eq!(run(&mut refused, 20), run(&mut control, 20), "the refused restore changed the run");
     refused.free_state(bad).unwrap();
