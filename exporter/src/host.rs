@@ -598,20 +598,26 @@ impl<'a> Instance<'a> {
         self.check(status, || "fmi2Reset".into())
     }
 
-    /// `fmi2GetFMUstate`: a new saved state, to give back to [`Instance::free_state`].
-    pub fn get_state(&mut self) -> Result<State, HostError> {
-        let mut state: FmuState = std::ptr::null_mut();
-        let status = unsafe { (self.fmu.api.get_fmu_state)(self.component, &mut state) };
-        self.check(status, || "fmi2GetFMUstate".into())?;
+    /// The state a call that makes one (`call`) returned with `status`: an error unless fmi2OK
+    /// with a non-null handle.
+    fn new_state(&self, status: Status, state: FmuState, call: &str) -> Result<State, HostError> {
+        self.check(status, || call.into())?;
         if state.is_null() {
             return Err(HostError::Call {
                 model: self.fmu.model_identifier.clone(),
-                call: "fmi2GetFMUstate (fmi2OK with a null state)".into(),
+                call: format!("{call} (fmi2OK with a null state)"),
                 status,
                 log: self.log(),
             });
         }
         Ok(State(state))
+    }
+
+    /// `fmi2GetFMUstate`: a new saved state, to give back to [`Instance::free_state`].
+    pub fn get_state(&mut self) -> Result<State, HostError> {
+        let mut state: FmuState = std::ptr::null_mut();
+        let status = unsafe { (self.fmu.api.get_fmu_state)(self.component, &mut state) };
+        self.new_state(status, state, "fmi2GetFMUstate")
     }
 
     pub fn set_state(&mut self, state: &State) -> Result<(), HostError> {
@@ -640,16 +646,7 @@ impl<'a> Instance<'a> {
         let mut state: FmuState = std::ptr::null_mut();
         let status =
             unsafe { (self.fmu.api.deserialize_fmu_state)(self.component, bytes.as_ptr(), bytes.len(), &mut state) };
-        self.check(status, || "fmi2DeSerializeFMUstate".into())?;
-        if state.is_null() {
-            return Err(HostError::Call {
-                model: self.fmu.model_identifier.clone(),
-                call: "fmi2DeSerializeFMUstate (fmi2OK with a null state)".into(),
-                status,
-                log: self.log(),
-            });
-        }
-        Ok(State(state))
+        self.new_state(status, state, "fmi2DeSerializeFMUstate")
     }
 }
 
