@@ -311,27 +311,26 @@ fn run_plan(plan: &[Sample], fmus: &Path, s: &Settings) -> Result<(Vec<Outcome>,
 const HEADER: &str = "sample,kind,ke,Ks,Kp,C,d,ma,Ai,Ao,ksp,tau";
 const FIGURES: &str = "overshoot_pct,rise_time_s,settling_time_s,steady_state_error_N";
 
-/// One CSV row of the plan: `sample,kind,<ten values>`, numbers in shortest round-trip form.
-fn plan_row(i: usize, sample: &Sample) -> String {
-    let values: Vec<String> = sample.values.iter().map(|v| format!("{v:?}")).collect();
-    format!("{i},{},{}", sample.kind.name(), values.join(","))
-}
-
-fn plan_csv(plan: &[Sample]) -> String {
-    let mut s = format!("{HEADER}\n");
+/// `plan.csv` (no `outcomes`) or `campaign.csv` into `w`, a row at a time: `sample,kind,<ten
+/// values>[,<four figures>]`, numbers in shortest round-trip form.
+fn write_csv(w: &mut dyn std::io::Write, plan: &[Sample], outcomes: Option<&[Outcome]>) -> std::io::Result<()> {
+    match outcomes {
+        Some(_) => writeln!(w, "{HEADER},{FIGURES}")?,
+        None => writeln!(w, "{HEADER}")?,
+    }
     for (i, sample) in plan.iter().enumerate() {
-        let _ = writeln!(s, "{}", plan_row(i, sample));
+        write!(w, "{i},{}", sample.kind.name())?;
+        for v in &sample.values {
+            write!(w, ",{v:?}")?;
+        }
+        if let Some(outcomes) = outcomes {
+            for x in figures(&outcomes[i]) {
+                write!(w, ",{x:?}")?;
+            }
+        }
+        writeln!(w)?;
     }
-    s
-}
-
-fn campaign_csv(plan: &[Sample], outcomes: &[Outcome]) -> String {
-    let mut s = format!("{HEADER},{FIGURES}\n");
-    for (i, (sample, outcome)) in plan.iter().zip(outcomes).enumerate() {
-        let f = figures(outcome).map(|x| format!("{x:?}"));
-        let _ = writeln!(s, "{},{}", plan_row(i, sample), f.join(","));
-    }
-    s
+    Ok(())
 }
 
 /// `[overshoot %, rise s, settling s, steady-state error N]`, NaN for a failed run.
@@ -342,12 +341,25 @@ fn figures(outcome: &Outcome) -> [f64; 4] {
     }
 }
 
-/// Writes `text` to `dir/name` through a temporary file, so no half-written file is left.
-fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ExportError> {
+/// Writes `dir/name` with `write` (buffered) through a temporary file, so no half-written file
+/// is left, and says so.
+fn write_atomic(
+    dir: &Path,
+    name: &str,
+    write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<(), ExportError> {
     let (path, tmp) = (dir.join(name), dir.join(format!(".{name}.tmp")));
-    std::fs::write(&tmp, text).map_err(write_error(&tmp))?;
-    std::fs::rename(&tmp, &path).map_err(write_error(&path))?;
-    Ok(path)
+    let result = std::fs::File::create(&tmp).and_then(|f| {
+        let mut w = std::io::BufWriter::new(f);
+        write(&mut w)?;
+        std::io::Write::flush(&mut w)
+    });
+    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, &path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(write_error(&path)(e));
+    }
+    println!("wrote {}", path.display());
+    Ok(())
 }
 
 pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
@@ -384,19 +396,17 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
         }
     }
     let json = serde_json::to_string_pretty(&s).expect("plain settings serialise");
-    for (name, text) in [("campaign.json", json), ("plan.csv", plan_csv(&plan))] {
-        println!("wrote {}", write_atomic(&args.out, name, &text)?.display());
-    }
+    write_atomic(&args.out, "campaign.json", |w| w.write_all(json.as_bytes()))?;
+    write_atomic(&args.out, "plan.csv", |w| write_csv(w, &plan, None))?;
     if args.plan_only {
         return Ok(ExitCode::SUCCESS);
     }
     let start = Instant::now();
     let (outcomes, failures) = pool.install(|| run_plan(&plan, &fmus, &s))?;
     let seconds = start.elapsed().as_secs_f64();
+    write_atomic(&args.out, "campaign.csv", |w| write_csv(w, &plan, Some(&outcomes)))?;
     let html = campaign_html(&plan, &outcomes, &s, seconds);
-    for (name, text) in [("campaign.csv", campaign_csv(&plan, &outcomes)), ("campaign.html", html)] {
-        println!("wrote {}", write_atomic(&args.out, name, &text)?.display());
-    }
+    write_atomic(&args.out, "campaign.html", |w| w.write_all(html.as_bytes()))?;
     print!("{}", summary(&plan, &outcomes, seconds));
     if let Some((i, e)) = &failures.first {
         eprintln!(
