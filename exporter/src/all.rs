@@ -5,6 +5,7 @@
 //! Everything is written into a staging folder inside the output folder and moved into place at
 //! the end, so a run that fails leaves no half-written file behind.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -13,7 +14,7 @@ use models::actuator::Actuator;
 use models::design::Design;
 use models::qft::{Options, design};
 
-use crate::fmu::{ExportError, export_fmus, write_error};
+use crate::fmu::{ExportError, export_fmus, write_atomic, write_error};
 use crate::inputs::ExportArgs;
 use crate::report::{ReportData, report_html};
 
@@ -50,9 +51,7 @@ fn write_report(
     let data = ReportData::new(design, actuator, failure);
     let html = report_html(&data, &crate::paper::reproduction_json());
     let path = out.join("report.html");
-    let tmp = out.join(".report.html.tmp");
-    write(&tmp, &html)?;
-    std::fs::rename(&tmp, &path).map_err(write_error(&path))?;
+    write_atomic(&path, |w| w.write_all(html.as_bytes()))?;
     Ok(path)
 }
 

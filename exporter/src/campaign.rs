@@ -27,6 +27,7 @@
 //! `3e-05` for `3e-5`, `nan` for `NaN`).
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -38,7 +39,7 @@ use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 
-use crate::fmu::{ExportError, export_fmus, write_error};
+use crate::fmu::{ExportError, export_fmus, write_atomic, write_error};
 use crate::inputs::{InputError, StepArgs, actuator, design};
 use crate::svg::{Plot, Series, Style};
 use exporter::host::{Fmu, HostError, Vr, unpack};
@@ -341,23 +342,14 @@ fn figures(outcome: &Outcome) -> [f64; 4] {
     }
 }
 
-/// Writes `dir/name` with `write` (buffered) through a temporary file, so no half-written file
-/// is left, and says so.
-fn write_atomic(
+/// Writes `dir/name` atomically ([`write_atomic`]) and says so.
+fn write_file(
     dir: &Path,
     name: &str,
-    write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), ExportError> {
-    let (path, tmp) = (dir.join(name), dir.join(format!(".{name}.tmp")));
-    let result = std::fs::File::create(&tmp).and_then(|f| {
-        let mut w = std::io::BufWriter::new(f);
-        write(&mut w)?;
-        std::io::Write::flush(&mut w)
-    });
-    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, &path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(write_error(&path)(e));
-    }
+    let path = dir.join(name);
+    write_atomic(&path, write)?;
     println!("wrote {}", path.display());
     Ok(())
 }
@@ -396,17 +388,17 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
         }
     }
     let json = serde_json::to_string_pretty(&s).expect("plain settings serialise");
-    write_atomic(&args.out, "campaign.json", |w| w.write_all(json.as_bytes()))?;
-    write_atomic(&args.out, "plan.csv", |w| write_csv(w, &plan, None))?;
+    write_file(&args.out, "campaign.json", |w| w.write_all(json.as_bytes()))?;
+    write_file(&args.out, "plan.csv", |w| write_csv(w, &plan, None))?;
     if args.plan_only {
         return Ok(ExitCode::SUCCESS);
     }
     let start = Instant::now();
     let (outcomes, failures) = pool.install(|| run_plan(&plan, &fmus, &s))?;
     let seconds = start.elapsed().as_secs_f64();
-    write_atomic(&args.out, "campaign.csv", |w| write_csv(w, &plan, Some(&outcomes)))?;
+    write_file(&args.out, "campaign.csv", |w| write_csv(w, &plan, Some(&outcomes)))?;
     let html = campaign_html(&plan, &outcomes, &s, seconds);
-    write_atomic(&args.out, "campaign.html", |w| w.write_all(html.as_bytes()))?;
+    write_file(&args.out, "campaign.html", |w| w.write_all(html.as_bytes()))?;
     print!("{}", summary(&plan, &outcomes, seconds));
     if let Some((i, e)) = &failures.first {
         eprintln!(

@@ -2,6 +2,7 @@
 //! the design has passed the engine's own robust analysis; an infeasible spec ends with exit
 //! status 1 and a message naming the frequency and the bound.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -9,7 +10,7 @@ use models::qft::{self, Options, Outcome};
 use models::shaping::Structure;
 use models::tf::Tf;
 
-use crate::fmu::{ExportError, write_error};
+use crate::fmu::{ExportError, write_atomic};
 use crate::inputs::{InputError, PlantArgs, design};
 
 #[derive(clap::Args, Debug)]
@@ -73,14 +74,8 @@ pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
             return Ok(ExitCode::from(1));
         }
     };
-    // A temporary file renamed into place: an interrupted run never leaves half a design.
-    let tmp = args.out.with_extension("json.tmp");
-    std::fs::write(&tmp, outcome.design.to_json() + "\n").and_then(|()| std::fs::rename(&tmp, &args.out)).map_err(
-        |e| {
-            let _ = std::fs::remove_file(&tmp);
-            write_error(&args.out)(e)
-        },
-    )?;
+    // Written atomically: an interrupted run never leaves half a design.
+    write_atomic(&args.out, |w| writeln!(w, "{}", outcome.design.to_json()))?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary_json(&outcome, &args.out)).expect("summary serialises"));
     } else {

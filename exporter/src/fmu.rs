@@ -32,6 +32,26 @@ pub(crate) fn write_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Ex
     move |e| ExportError::Write { path: path.display().to_string(), message: e.to_string() }
 }
 
+/// Writes `path` with `write` (buffered) into a temporary file beside it, renamed into place, so a
+/// failed write never leaves a half-written file; the temporary file is removed on failure.
+pub(crate) fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), ExportError> {
+    let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let result = std::fs::File::create(&tmp).and_then(|f| {
+        let mut w = std::io::BufWriter::new(f);
+        write(&mut w)?;
+        w.flush()
+    });
+    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(write_error(path)(e));
+    }
+    Ok(())
+}
+
 pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
     let (design, actuator) = args.load()?;
     for path in export_fmus(&design, &actuator, &args.out)? {
@@ -56,8 +76,7 @@ pub fn export_fmus(design: &Design, actuator: &Actuator, out: &Path) -> Result<V
     fmus.iter().map(|(info, so, resource)| write_fmu(info, so, *resource, out)).collect()
 }
 
-/// One FMU, with the resource its binary reads, written to a temporary file in `out` and renamed
-/// into place, so a failed export never leaves a half-written FMU.
+/// One FMU, with the resource its binary reads, written atomically ([`write_atomic`]).
 fn write_fmu(
     info: &ModelInfo,
     so: &Path,
@@ -65,11 +84,10 @@ fn write_fmu(
     out: &Path,
 ) -> Result<PathBuf, ExportError> {
     let path = out.join(format!("{}.fmu", info.model_identifier));
-    let tmp = out.join(format!(".{}.fmu.tmp", info.model_identifier));
     let binary = std::fs::read(so).map_err(write_error(so))?;
     let (xml, doc) = (model_description(info), crate::fmudoc::index_html(info));
-    let result = (|| -> std::io::Result<()> {
-        let mut zip = zip::ZipWriter::new(std::fs::File::create(&tmp)?);
+    write_atomic(&path, |file| {
+        let mut zip = zip::ZipWriter::new(file);
         let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
         let mut entries: Vec<(String, &[u8])> = vec![
             ("modelDescription.xml".into(), xml.as_bytes()),
@@ -83,11 +101,7 @@ fn write_fmu(
         }
         zip.finish()?;
         Ok(())
-    })();
-    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, &path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(write_error(&path)(e));
-    }
+    })?;
     Ok(path)
 }
 
