@@ -29,7 +29,7 @@
 
 use std::time::Instant;
 
-use crate::actuator::{Actuator, Param, grid};
+use crate::actuator::{Actuator, Param, PlantParams, grid};
 use crate::analysis::{Analysis, analyze, dense_grid};
 use crate::bounds::{Bound, BoundKind, Spec};
 use crate::design::Design;
@@ -259,10 +259,13 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
         return Err(QftDesignError::ImproperStructure { structure: o.structure.name() });
     }
     let mut time = Timings::default();
+    let clock = Instant::now();
+    let setup = Setup::new(actuator, specs, o);
+    time.templates += clock.elapsed().as_secs_f64();
     let mut last = None;
     for factor in RESERVE_STEPS {
         let attempt = Options { reserve: o.reserve * factor, ..o.clone() };
-        match design_with_reserve(actuator, specs, &attempt, &mut time) {
+        match design_with_reserve(&setup, specs, &attempt, &mut time) {
             Err(e) if e.is_shaping_failure() => last = Some(e),
             result => return result,
         }
@@ -270,35 +273,50 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
     Err(last.expect("RESERVE_STEPS is not empty"))
 }
 
+/// What every attempt of [`design`] shares, whatever its reserve: the plant grid, the dense grid,
+/// and the templates at the design and guard frequencies.
+struct Setup {
+    plants: Vec<PlantParams>,
+    nominal: PlantParams,
+    dense: Vec<f64>,
+    design_templates: Vec<Template>,
+    guard_templates: Vec<Template>,
+}
+
+impl Setup {
+    fn new(actuator: &Actuator, specs: &Specs, o: &Options) -> Setup {
+        let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
+        let nominal = actuator.nominal();
+        let freqs = &specs.frequencies;
+        let dense = dense_grid(o.dense);
+        let top = dense[dense.len() - 1];
+        let guards: Vec<f64> = logspace(freqs[0], top, GUARD_FREQUENCIES)
+            .into_iter()
+            .filter(|w| !freqs.iter().any(|f| (f / w - 1.0).abs() < 1e-9))
+            .collect();
+        let design_templates = Template::at(&plants, &nominal, freqs);
+        let guard_templates = Template::at(&plants, &nominal, &guards);
+        Setup { plants, nominal, dense, design_templates, guard_templates }
+    }
+}
+
 /// [`design`] with `o.reserve` alone, adding the time of each stage to `time`.
 fn design_with_reserve(
-    actuator: &Actuator,
+    setup: &Setup,
     specs: &Specs,
     o: &Options,
     time: &mut Timings,
 ) -> Result<Outcome, QftDesignError> {
-    let clock = Instant::now();
-    let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
-    let nominal = actuator.nominal();
+    let Setup { plants, nominal, dense, design_templates, guard_templates } = setup;
     let freqs = &specs.frequencies;
-    let dense = dense_grid(o.dense);
-    let top = dense[dense.len() - 1];
-    let guards: Vec<f64> = logspace(freqs[0], top, GUARD_FREQUENCIES)
-        .into_iter()
-        .filter(|w| !freqs.iter().any(|f| (f / w - 1.0).abs() < 1e-9))
-        .collect();
-    let design_templates = Template::at(&plants, &nominal, freqs);
-    let guard_templates = Template::at(&plants, &nominal, &guards);
-    time.templates += clock.elapsed().as_secs_f64();
-
     let clock = Instant::now();
     let mut bounds = Vec::new();
-    for t in &design_templates {
+    for t in design_templates {
         let mut list = vec![Spec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, t.w) }];
         list.extend(point_specs(specs, &o.weights, t.w));
         bounds.extend(bounds_for(t, &list, o)?);
     }
-    for t in &guard_templates {
+    for t in guard_templates {
         bounds.extend(bounds_for(t, &point_specs(specs, &o.weights, t.w), o)?);
     }
     time.bounds += clock.elapsed().as_secs_f64();
@@ -313,20 +331,20 @@ fn design_with_reserve(
     let (shaped, first, dense_tracking) = loop {
         let clock = Instant::now();
         let kept =
-            extra.as_ref().and_then(|e| shaping::shape(o.structure, e, &nominal, &bounds, pair, o.phase_step).ok());
+            extra.as_ref().and_then(|e| shaping::shape(o.structure, e, nominal, &bounds, pair, o.phase_step).ok());
         let shaped: Shaped = match kept {
             Some(s) => s,
-            None => shaping::shape_with_lead_lag(o.structure, &nominal, &bounds, pair, o.phase_step)?,
+            None => shaping::shape_with_lead_lag(o.structure, nominal, &bounds, pair, o.phase_step)?,
         };
         extra = Some(shaped.extra.clone());
         time.shaping += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
-        let full = analyze(&plants, &nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), &dense);
+        let full = analyze(plants, nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), dense);
         // The tracking sweep only once the loop is robustly stable: a stability correction
         // reshapes the loop anyway.
         let tracking = (full.stability_met && full.unstable == 0).then(|| {
             let k = with_frequencies(&shaped.controller, &unity, specs, &tracking_grid);
-            analyze(&plants, &nominal, &k, &dense[..2])
+            analyze(plants, nominal, &k, &dense[..2])
         });
         time.verify += clock.elapsed().as_secs_f64();
         let Some((w, kind, excess_db)) = dense_violation(&full, tracking.as_ref(), specs, o.reserve) else {
@@ -341,7 +359,7 @@ fn design_with_reserve(
             });
         }
         let clock = Instant::now();
-        let t = Template::new(&plants, &nominal, w);
+        let t = Template::new(plants, nominal, w);
         time.templates += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let list = match kind {
@@ -371,7 +389,7 @@ fn design_with_reserve(
     let clock = Instant::now();
     let result =
         Design { controller: shaped.controller.clone(), prefilter: fit.prefilter.clone(), specs: specs.clone() };
-    let analysis = analyze(&plants, &nominal, &result, &dense);
+    let analysis = analyze(plants, nominal, &result, dense);
     time.verify += clock.elapsed().as_secs_f64();
     // On the dense tracking grid, |F T| of every plant is |F| times its |T|, whose extremes the
     // last sweep of the correction loop measured with this same K.
