@@ -16,7 +16,7 @@ mod support;
 
 use std::time::Instant;
 
-use support::{Fmu, Instance, OK, unpack};
+use support::{Fmu, Instance, OK, unpacked};
 
 const H: f64 = 1e-3;
 const TARGET_NS: f64 = 200.0;
@@ -102,8 +102,7 @@ fn verdict(ns: f64) -> &'static str {
 fn main() {
     let steps = env_number("FMI_BENCH_STEPS", 500_000);
     let runs = env_number("FMI_BENCH_RUNS", 7).max(1);
-    let base = e2e::fmu_dir().join("unpacked");
-    let load = |name: &str| Fmu::load(&unpack(&e2e::fmu_path(name), &base.join(name)).unwrap()).unwrap();
+    let load = |name: &str| Fmu::load(&unpacked(name)).unwrap();
     let (linear, nonlinear, controller) = (load("ActuatorLinear"), load("ActuatorNonlinear"), load("QftController"));
 
     println!();

@@ -39,14 +39,13 @@
 mod support;
 
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
-use std::path::PathBuf;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use e2e::{ALL_FMUS, fmu_path};
+use e2e::ALL_FMUS;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestError, TestRng, TestRunner};
-use support::{Callbacks, Component, DISCARD, ERROR, Fmu, FmuState, OK, Status, Vr};
+use support::{Callbacks, Component, DISCARD, ERROR, Fmu, FmuState, OK, Status, Vr, unpacked};
 
 /// Call sequences per FMU in the default (CI) mode.
 const CASES: u32 = 3000;
@@ -506,16 +505,6 @@ fn case() -> impl Strategy<Value = (u8, bool, Vec<Op>)> {
 // ---------------------------------------------------------------------------------------------
 // Per-FMU context: the loaded FMU, its variables, a fresh run to compare against, buffers.
 // ---------------------------------------------------------------------------------------------
-
-/// The four FMUs unpacked once per process.
-fn unpacked(name: &str) -> PathBuf {
-    static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
-    let dirs = DIRS.get_or_init(|| {
-        let base = e2e::fmu_dir().join("unpacked-fuzz");
-        ALL_FMUS.iter().map(|n| (n.to_string(), support::unpack(&fmu_path(n), &base.join(n)).unwrap())).collect()
-    });
-    dirs.iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
-}
 
 struct Ctx {
     name: &'static str,

@@ -15,8 +15,8 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
-use e2e::{ALL_FMUS, fmu_path, root, target_dir};
-use support::{Fmu, unpack};
+use e2e::{ALL_FMUS, root, target_dir};
+use support::{Fmu, unpacked, unpacked_all};
 
 /// Allowed growth of the resident set over 10,000 cycles, after 100 warm-up cycles.
 const RSS_BOUND: u64 = 2 << 20;
@@ -28,19 +28,6 @@ static SERIAL: Mutex<()> = Mutex::new(());
 
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// The four FMUs unpacked once per process: `(model identifier, folder)`.
-fn unpacked() -> &'static [(String, PathBuf)] {
-    static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
-    DIRS.get_or_init(|| {
-        let base = e2e::fmu_dir().join("unpacked");
-        ALL_FMUS.iter().map(|name| (name.to_string(), unpack(&fmu_path(name), &base.join(name)).unwrap())).collect()
-    })
-}
-
-fn unpacked_dir(name: &str) -> PathBuf {
-    unpacked().iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
 }
 
 /// One life cycle: instantiate, set parameters, set up, initialise, ten 1 ms steps with inputs,
@@ -89,7 +76,7 @@ fn io(fmu: &Fmu) -> Io {
 fn ten_thousand_life_cycles_keep_the_resident_memory_flat() {
     let _serial = serial();
     let mut failures = Vec::new();
-    for (name, dir) in unpacked() {
+    for (name, dir) in unpacked_all() {
         let fmu = Fmu::load(dir).unwrap();
         let io = io(&fmu);
         let first = cycle(&fmu, &io, 0);
@@ -180,7 +167,7 @@ fn run_instances(
 
 fn alternate_equals_alone(name: &str, input: &dyn Fn(usize, usize) -> Vec<f64>, parameters: Parameters) {
     let _serial = serial();
-    let fmu = Fmu::load(&unpacked_dir(name)).unwrap();
+    let fmu = Fmu::load(&unpacked(name)).unwrap();
     let steps = 1000;
     let together = run_instances(&fmu, 2, steps, true, input, parameters);
     let alone = run_instances(&fmu, 2, steps, false, input, parameters);
@@ -241,7 +228,7 @@ fn no_parameters(_: usize) -> (Vec<u32>, Vec<f64>) {
 #[test]
 fn two_force_reference_instances_stepped_alternately_equal_each_alone() {
     // No inputs: the two instances differ by their parameters (a sine, a ramp and a multi-step).
-    let fmu = Fmu::load(&unpacked_dir("ForceReference")).unwrap();
+    let fmu = Fmu::load(&unpacked("ForceReference")).unwrap();
     let vr = |n: &str| fmu.vr(n).unwrap();
     let sine = (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![80.0, 3.0]);
     let ramp = (
@@ -330,7 +317,7 @@ fn memcheck(log_name: &str, args: &[&str], dirs: &[PathBuf]) -> (std::process::E
 #[test]
 fn valgrind_sees_a_leaked_instance() {
     // The negative control: one instance never freed must show up as definitely lost.
-    let dirs = vec![unpacked_dir("ActuatorLinear")];
+    let dirs = vec![unpacked("ActuatorLinear")];
     let (status, _, text) = memcheck("valgrind-leak.log", &["--cycles", "1", "--steps", "10", "--leak-one"], &dirs);
     let summary = parse_summary(&text);
     assert!(!status.success(), "valgrind passed a leaked instance; log:\n{text}");
@@ -339,7 +326,7 @@ fn valgrind_sees_a_leaked_instance() {
 
 #[test]
 fn fmu_life_cycles_under_valgrind_lose_nothing_and_touch_no_invalid_memory() {
-    let dirs: Vec<PathBuf> = unpacked().iter().map(|(_, d)| d.clone()).collect();
+    let dirs: Vec<PathBuf> = unpacked_all().iter().map(|(_, d)| d.clone()).collect();
     fmu_cycles();
     let _serial = serial();
     let started = std::time::Instant::now();

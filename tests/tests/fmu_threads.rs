@@ -11,11 +11,9 @@
 #[path = "../examples/support/mod.rs"]
 mod support;
 
-use std::path::PathBuf;
-use std::sync::{Barrier, Mutex, OnceLock};
+use std::sync::{Barrier, Mutex};
 
-use e2e::{ALL_FMUS, fmu_path};
-use support::{Fmu, Vr};
+use support::{Fmu, Vr, unpacked};
 
 const THREADS: usize = 8;
 const STEPS: usize = 3000;
@@ -24,15 +22,6 @@ const H: f64 = 1e-3;
 
 /// One FMU at a time: the point is 8 threads on one binary, not 32 on the machine.
 static SERIAL: Mutex<()> = Mutex::new(());
-
-fn unpacked(name: &str) -> PathBuf {
-    static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
-    let dirs = DIRS.get_or_init(|| {
-        let base = e2e::fmu_dir().join("unpacked-threads");
-        ALL_FMUS.iter().map(|n| (n.to_string(), support::unpack(&fmu_path(n), &base.join(n)).unwrap())).collect()
-    });
-    dirs.iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
-}
 
 /// Instance `i`'s run: its parameters (set before initialization), its inputs at step `k`, and
 /// the outputs read after every step.

@@ -8,8 +8,25 @@
 #![allow(dead_code)]
 
 use std::ffi::c_int;
+use std::path::PathBuf;
+use std::sync::OnceLock;
 
 pub use exporter::host::*;
+
+/// The four exported FMUs ([`e2e::ALL_FMUS`]) unpacked once per process, into
+/// `e2e::fmu_dir()/unpacked/`: `(model identifier, folder)`.
+pub fn unpacked_all() -> &'static [(String, PathBuf)] {
+    static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
+    DIRS.get_or_init(|| {
+        let base = e2e::fmu_dir().join("unpacked");
+        e2e::ALL_FMUS.iter().map(|n| (n.to_string(), unpack(&e2e::fmu_path(n), &base.join(n)).unwrap())).collect()
+    })
+}
+
+/// The folder of the unpacked FMU `name` (one of [`e2e::ALL_FMUS`]).
+pub fn unpacked(name: &str) -> PathBuf {
+    unpacked_all().iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
+}
 
 /// The FMU-state round trip of the memory tests: get a state, serialize it, deserialize the
 /// bytes, restore that copy, free both; returns the serialized bytes.
