@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use models::actuator::Actuator;
-use models::design::Design;
-use models::qft::{Options, design};
+use models::plant::UncertaintyBox;
+use models::qft::design::Design;
+use models::qft::engine::{Options, design};
 
 use crate::fmu::{ExportError, export_fmus, write_atomic, write_error};
 use crate::inputs::ExportArgs;
@@ -44,7 +44,7 @@ fn write(path: &Path, text: &str) -> Result<(), ExportError> {
 /// Writes `report.html` for a design, atomically.
 fn write_report(
     design: &Design,
-    actuator: &Actuator,
+    actuator: &UncertaintyBox,
     failure: Option<String>,
     out: &Path,
 ) -> Result<PathBuf, ExportError> {
@@ -79,10 +79,10 @@ pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
 
 /// Writes every file into `dir`; `Ok(false)` when no design meets the specs (only the report
 /// is written then, saying which spec failed where).
-fn build(actuator: &Actuator, dir: &Path) -> Result<bool, ExportError> {
+fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, ExportError> {
     const STAGES: usize = 6;
     let outcome = stage(1, STAGES, "design (templates .. verify)", || {
-        design(actuator, &models::specs::Specs::paper(), &Options::default())
+        design(actuator, &models::qft::specs::Specs::paper(), &Options::default())
     });
     let outcome = match outcome {
         Ok(o) => o,

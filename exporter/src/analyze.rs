@@ -2,7 +2,7 @@
 
 use std::process::ExitCode;
 
-use models::analysis::{Analysis, analyze, dense_grid};
+use models::qft::analysis::{Analysis, analyze, dense_grid};
 
 use crate::inputs::{InputError, PlantArgs, design};
 

@@ -33,10 +33,8 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
-use models::actuator::{Actuator, Param};
+use models::plant::{Param, Plant, UncertaintyBox, latin_hypercube, vertices};
 use models::step_info::StepInfo;
-use rand::seq::SliceRandom;
-use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 
 use crate::fmu::{ExportError, export_fmus, write_atomic, write_error};
@@ -105,40 +103,19 @@ impl Kind {
     }
 }
 
-/// One plant of the plan: its values in [`Param::ALL`] order.
+/// One plant of the plan and how it was drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sample {
     pub kind: Kind,
-    pub values: [f64; 10],
+    pub plant: Plant,
 }
 
-/// `n` Latin hypercube samples of the box, from `seed`.
-pub fn latin_hypercube(actuator: &Actuator, n: usize, seed: u64) -> Vec<Sample> {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let mut samples = vec![Sample { kind: Kind::Lhs, values: [0.0; 10] }; n];
-    for (j, p) in Param::ALL.iter().enumerate() {
-        let r = actuator.range(*p);
-        let mut strata: Vec<usize> = (0..n).collect();
-        strata.shuffle(&mut rng);
-        for (sample, stratum) in samples.iter_mut().zip(strata) {
-            let u: f64 = rng.random();
-            sample.values[j] = r.min + (stratum as f64 + u) / n as f64 * (r.max - r.min);
-        }
-    }
-    samples
-}
-
-/// The 2^10 vertices of the box: bit `j` of the vertex number set takes parameter `j` at its max.
-pub fn vertices(actuator: &Actuator) -> Vec<Sample> {
-    (0..1usize << Param::ALL.len())
-        .map(|i| Sample {
-            kind: Kind::Vertex,
-            values: std::array::from_fn(|j| {
-                let r = actuator.range(Param::ALL[j]);
-                if i >> j & 1 == 1 { r.max } else { r.min }
-            }),
-        })
-        .collect()
+/// The plan: `n` Latin hypercube samples of the box from `seed`, then the box's vertices if
+/// `with_vertices`.
+fn draw_plan(actuator: &UncertaintyBox, n: usize, seed: u64, with_vertices: bool) -> Vec<Sample> {
+    let lhs = latin_hypercube(actuator, n, seed).into_iter().map(|plant| Sample { kind: Kind::Lhs, plant });
+    let corners = if with_vertices { vertices(actuator) } else { Vec::new() };
+    lhs.chain(corners.into_iter().map(|plant| Sample { kind: Kind::Vertex, plant })).collect()
 }
 
 /// The settings of a run, as `campaign.json` records them.
@@ -216,7 +193,7 @@ fn simulate(
 ) -> Result<Vec<f64>, HostError> {
     let mut k_fmu = controller.instantiate("controller", false)?;
     let mut g_fmu = plant.instantiate("plant", false)?;
-    g_fmu.set(&wiring.parameters, &sample.values)?;
+    g_fmu.set(&wiring.parameters, &sample.plant.0)?;
     // The run ends at n dt, the last communication point (t_end rounded to whole steps).
     let n = s.step.steps();
     let stop = n as f64 * s.step.dt;
@@ -321,7 +298,7 @@ fn write_csv(w: &mut dyn std::io::Write, plan: &[Sample], outcomes: Option<&[Out
     }
     for (i, sample) in plan.iter().enumerate() {
         write!(w, "{i},{}", sample.kind.name())?;
-        for v in &sample.values {
+        for v in &sample.plant.0 {
             write!(w, ",{v:?}")?;
         }
         if let Some(outcomes) = outcomes {
@@ -366,10 +343,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
         design: args.design.clone(),
         plant: args.plant.as_ref().map_or("paper".into(), |p| p.display().to_string()),
     };
-    let mut plan = latin_hypercube(&actuator, args.samples, args.seed);
-    if s.vertices {
-        plan.extend(vertices(&actuator));
-    }
+    let plan = draw_plan(&actuator, args.samples, args.seed, s.vertices);
     // Built before anything is written, so a pool the system refuses leaves no files behind.
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build().map_err(|_| {
         InputError::Flag {
@@ -546,7 +520,7 @@ fn campaign_html(plan: &[Sample], outcomes: &[Outcome], s: &Settings, seconds: f
     body += "<th>overshoot (%)</th><th>settling (s)</th></tr>\n";
     for i in worst(plan, outcomes, 10) {
         let f = figures(&outcomes[i]);
-        let values: String = plan[i].values.iter().map(|v| format!("<td>{v:.4e}</td>")).collect();
+        let values: String = plan[i].plant.0.iter().map(|v| format!("<td>{v:.4e}</td>")).collect();
         let _ = writeln!(
             body,
             "<tr><td>{i}</td><td>{}</td>{values}<td>{:.3}</td><td>{:.4}</td></tr>",
@@ -562,35 +536,6 @@ fn campaign_html(plan: &[Sample], outcomes: &[Outcome], s: &Settings, seconds: f
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn latin_hypercube_puts_one_sample_in_each_stratum_of_each_parameter() {
-        let a = Actuator::paper();
-        let n = 37;
-        let plan = latin_hypercube(&a, n, 7);
-        for (j, p) in Param::ALL.iter().enumerate() {
-            let r = a.range(*p);
-            let mut strata: Vec<usize> =
-                plan.iter().map(|s| ((s.values[j] - r.min) / (r.max - r.min) * n as f64) as usize).collect();
-            strata.sort();
-            assert_eq!(strata, (0..n).collect::<Vec<_>>(), "{}", p.name());
-        }
-        assert_eq!(plan, latin_hypercube(&a, n, 7), "the same seed gives the same plan");
-        assert_ne!(plan, latin_hypercube(&a, n, 8));
-    }
-
-    #[test]
-    fn the_vertices_are_the_1024_distinct_corners() {
-        let a = Actuator::paper();
-        let v = vertices(&a);
-        assert_eq!(v.len(), 1024);
-        for (i, s) in v.iter().enumerate() {
-            for (j, p) in Param::ALL.iter().enumerate() {
-                let r = a.range(*p);
-                assert_eq!(s.values[j], if i >> j & 1 == 1 { r.max } else { r.min });
-            }
-        }
-    }
 
     #[test]
     fn statistics_ignore_values_that_are_not_set() {

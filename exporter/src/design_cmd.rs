@@ -6,9 +6,9 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use models::qft::{self, Options, Outcome};
-use models::shaping::Structure;
-use models::tf::Tf;
+use models::lti::tf::Tf;
+use models::qft::engine::{self, Options, Outcome};
+use models::qft::shaping::Structure;
 
 use crate::fmu::{ExportError, write_atomic};
 use crate::inputs::{InputError, PlantArgs, design};
@@ -67,7 +67,7 @@ pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
         specs.m = m;
     }
     let options = Options { points: args.grid, structure, prefilter_order: args.order, ..Options::default() };
-    let outcome = match qft::design(&actuator, &specs, &options) {
+    let outcome = match engine::design(&actuator, &specs, &options) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("qft: design failed: {e}");
@@ -128,7 +128,7 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
     s += &if lead_lag.den.degree() == 0 {
         "  Kf(s): the structure's fixed factor, no lead/lag added\n".to_string()
     } else {
-        let corner = |p: &models::poly::Poly| 1.0 / p.leading();
+        let corner = |p: &models::lti::poly::Poly| 1.0 / p.leading();
         format!(
             "  Kf(s): the structure's fixed factor times the added {} (s/{:.4} + 1)/(s/{:.4} + 1)\n",
             if corner(&lead_lag.num) < corner(&lead_lag.den) { "lead" } else { "lag" },

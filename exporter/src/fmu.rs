@@ -6,9 +6,9 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
-use models::actuator::Actuator;
-use models::design::Design;
 use models::fmi2::info::ModelInfo;
+use models::plant::UncertaintyBox;
+use models::qft::design::Design;
 use zip::write::SimpleFileOptions;
 
 use crate::inputs::{ExportArgs, InputError};
@@ -62,7 +62,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
 
 /// Writes `ActuatorLinear.fmu`, `ActuatorNonlinear.fmu`, `QftController.fmu` and
 /// `ForceReference.fmu` (the reference source of the closed-loop systems) into `out`.
-pub fn export_fmus(design: &Design, actuator: &Actuator, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
+pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     let (plant_so, controller_so) = (binary("fmu_plant")?, binary("fmu_controller")?);
     let plant_toml = actuator.to_toml();

@@ -4,9 +4,10 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use models::actuator::{Actuator, Param, PlantParams, grid};
-use models::design::Design;
-use models::error::{DesignError, PlantError};
+use models::plant::PlantError;
+use models::plant::{Param, Plant, UncertaintyBox, grid};
+use models::qft::DesignError;
+use models::qft::design::Design;
 
 /// A user input that could not be used; the message names the field and what is allowed.
 #[derive(Debug, thiserror::Error)]
@@ -40,13 +41,13 @@ pub struct PlantArgs {
 }
 
 /// `--plant FILE.toml`, or the paper's actuator without it.
-pub fn actuator(plant: Option<&std::path::Path>) -> Result<Actuator, InputError> {
+pub fn actuator(plant: Option<&std::path::Path>) -> Result<UncertaintyBox, InputError> {
     Ok(match plant {
-        Some(path) => Actuator::from_file(path).map_err(|e| match e {
+        Some(path) => UncertaintyBox::from_file(path).map_err(|e| match e {
             PlantError::Io { .. } => InputError::Plant(e),
             source => InputError::PlantFile { path: path.display().to_string(), source: Box::new(source) },
         })?,
-        None => Actuator::paper(),
+        None => UncertaintyBox::paper(),
     })
 }
 
@@ -67,18 +68,18 @@ pub struct ExportArgs {
 
 impl ExportArgs {
     /// The design and the plant the flags name.
-    pub fn load(&self) -> Result<(Design, Actuator), InputError> {
+    pub fn load(&self) -> Result<(Design, UncertaintyBox), InputError> {
         Ok((design(&self.design)?, actuator(self.plant.as_deref())?))
     }
 }
 
 impl PlantArgs {
-    pub fn actuator(&self) -> Result<Actuator, InputError> {
+    pub fn actuator(&self) -> Result<UncertaintyBox, InputError> {
         actuator(self.plant.as_deref())
     }
 
     /// The Cartesian plant set the flags describe.
-    pub fn plants(&self, actuator: &Actuator) -> Result<Vec<PlantParams>, InputError> {
+    pub fn plants(&self, actuator: &UncertaintyBox) -> Result<Vec<Plant>, InputError> {
         if self.points == 0 || self.points > 50 {
             return Err(InputError::Flag {
                 flag: "points",

@@ -10,9 +10,9 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use models::actuator::{Actuator, Param, PlantParams};
-use models::design::Design;
-use models::nonlinear::NonlinearParams;
+use models::plant::nonlinear::NonlinearPlant;
+use models::plant::{Param, Plant, UncertaintyBox};
+use models::qft::design::Design;
 
 use crate::fmu::{ExportError, write_error};
 use crate::inputs::ExportArgs;
@@ -48,14 +48,14 @@ fn parameter(name: &str, unit: Option<&str>, value: f64, description: &str) -> S
 }
 
 /// The ten Table-1 parameters at `p`.
-fn linear_parameters(p: &PlantParams) -> String {
+fn linear_parameters(p: &Plant) -> String {
     let lines: Vec<String> =
         Param::ALL.iter().map(|&q| parameter(q.name(), Some(q.unit()), p.get(q), q.description())).collect();
     lines.join("\n")
 }
 
 /// The nonlinear actuator's extras, named as in ActuatorNonlinear.fmu.
-fn extra_parameters(p: &NonlinearParams) -> String {
+fn extra_parameters(p: &NonlinearPlant) -> String {
     let extras: [(&str, Option<&str>, f64, &str); 10] = [
         ("Ps", Some("Pa"), p.ps, "supply pressure, absolute"),
         ("Pr", Some("Pa"), p.pr, "return pressure, absolute"),
@@ -73,7 +73,7 @@ fn extra_parameters(p: &NonlinearParams) -> String {
 }
 
 /// The text of `package.mo` for a design and plant.
-pub fn package_text(design: &Design, actuator: &Actuator) -> String {
+pub fn package_text(design: &Design, actuator: &UncertaintyBox) -> String {
     let nominal = actuator.nominal();
     TEMPLATE
         .replace("@K_NUM@", &array(design.controller.num.coeffs()))
@@ -81,13 +81,13 @@ pub fn package_text(design: &Design, actuator: &Actuator) -> String {
         .replace("@F_NUM@", &array(design.prefilter.num.coeffs()))
         .replace("@F_DEN@", &array(design.prefilter.den.coeffs()))
         .replace("@LINEAR_PARAMS@", &linear_parameters(&nominal))
-        .replace("@EXTRA_PARAMS@", &extra_parameters(&NonlinearParams::from_linear(&nominal)))
+        .replace("@EXTRA_PARAMS@", &extra_parameters(&NonlinearPlant::from_linear(&nominal)))
         .replace("@VERSION@", env!("CARGO_PKG_VERSION"))
 }
 
 /// Writes `out/HydraulicQft/package.mo` (and `package.order`), replacing an earlier export
 /// whole; returns the package folder.
-pub fn export_modelica(design: &Design, actuator: &Actuator, out: &Path) -> Result<PathBuf, ExportError> {
+pub fn export_modelica(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<PathBuf, ExportError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     let target = out.join(PACKAGE);
     let staging = out.join(format!(".{PACKAGE}.tmp-{}", std::process::id()));
@@ -131,7 +131,7 @@ mod tests {
 
     #[test]
     fn every_placeholder_is_filled() {
-        let text = package_text(&Design::paper(), &Actuator::paper());
+        let text = package_text(&Design::paper(), &UncertaintyBox::paper());
         assert!(!text.contains('@'), "{}", &text[text.find('@').unwrap()..][..80]);
         assert!(text.contains("parameter Real Kp(unit = \"m3/(Pa.s)\") = 2.5e-12"));
         assert!(text.contains("parameter Real beta(unit = \"Pa\") = 200000000.0"));

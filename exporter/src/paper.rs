@@ -3,13 +3,13 @@
 
 use std::process::ExitCode;
 
-use models::actuator::{Actuator, Param, grid};
-use models::analysis::{analyze, dense_grid};
-use models::design::Design;
-use models::qft::{self, Options};
-use models::shaping::Structure;
-use models::specs::Specs;
-use models::templates::{Template, high_frequency_spread, polygon_area};
+use models::plant::{Param, UncertaintyBox, grid};
+use models::qft::analysis::{analyze, dense_grid};
+use models::qft::design::Design;
+use models::qft::engine::{self, Options};
+use models::qft::shaping::Structure;
+use models::qft::specs::Specs;
+use models::qft::templates::{Template, high_frequency_spread, polygon_area};
 use serde::Serialize;
 
 use crate::inputs::InputError;
@@ -72,7 +72,7 @@ struct Report {
 }
 
 fn report() -> Report {
-    let actuator = Actuator::paper();
+    let actuator = UncertaintyBox::paper();
     let specs = Specs::paper();
     let paper = Design::paper();
     let nominal = actuator.nominal();
@@ -174,7 +174,7 @@ fn report() -> Report {
 
     // The optimised PDD2 gains with the paper's structure and design frequencies.
     let options = Options::default();
-    let shaped = qft::shape_at_design_frequencies(&actuator, &specs, Structure::PAPER, &options);
+    let shaped = engine::shape_at_design_frequencies(&actuator, &specs, Structure::PAPER, &options);
     let k = shaped.as_ref().map_or([f64::NAN; 3], |s| s.k);
     for (i, name) in ["k1", "k2", "k3"].iter().enumerate() {
         // "Close": within 10 % of the paper's value.
@@ -188,7 +188,7 @@ fn report() -> Report {
     }
 
     // PID against the same bound set as the PDD2 gains above.
-    let pid = qft::shape_at_design_frequencies(&actuator, &specs, Structure::Pid, &options);
+    let pid = engine::shape_at_design_frequencies(&actuator, &specs, Structure::Pid, &options);
     let (pid_text, pid_infeasible) = match &pid {
         Ok(s) => (
             format!(

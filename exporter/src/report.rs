@@ -6,12 +6,12 @@
 
 use std::fmt::Write as _;
 
-use models::actuator::{Actuator, Param, PlantParams, grid};
-use models::analysis::{Analysis, analyze, dense_grid};
-use models::bounds::{Bound, SCAN_DB, Spec, u_contour};
-use models::design::Design;
-use models::templates::{Template, high_frequency_spread};
-use models::tf::{Tf, db, logspace};
+use models::lti::tf::{Tf, db, logspace};
+use models::plant::{Param, Plant, UncertaintyBox, grid};
+use models::qft::analysis::{Analysis, analyze, dense_grid};
+use models::qft::bounds::{Bound, PointSpec, SCAN_DB, u_contour};
+use models::qft::design::Design;
+use models::qft::templates::{Template, high_frequency_spread};
 
 use crate::fmudoc::escape;
 use crate::svg::{Label, Plot, Series, Style};
@@ -22,19 +22,19 @@ const COLORS: [&str; 10] =
 /// Everything the page shows, computed once.
 pub struct ReportData<'a> {
     pub design: &'a Design,
-    pub actuator: &'a Actuator,
+    pub actuator: &'a UncertaintyBox,
     /// The robust analysis on the full grid.
     pub analysis: Analysis,
     /// The plant set drawn in the Bode and step plots (3^5 over ke, Ks, Kp, C, d, as the paper's
     /// figures 9 to 11).
-    pub shown: Vec<PlantParams>,
+    pub shown: Vec<Plant>,
     /// Why the design is not delivered, when it is not.
     pub failure: Option<String>,
 }
 
 impl<'a> ReportData<'a> {
     /// Analyses `design` over the full 3^10 grid of `actuator`.
-    pub fn new(design: &'a Design, actuator: &'a Actuator, failure: Option<String>) -> ReportData<'a> {
+    pub fn new(design: &'a Design, actuator: &'a UncertaintyBox, failure: Option<String>) -> ReportData<'a> {
         let plants = grid(actuator, &Param::ALL, 3).expect("3 points is a valid grid");
         let analysis = analyze(&plants, &actuator.nominal(), design, &dense_grid(2000));
         let five = Param::parse_list("ke,Ks,Kp,C,d").expect("known names");
@@ -94,8 +94,8 @@ fn nichols(d: &ReportData) -> String {
             Style::Line { width: 1.0, dashed: true },
             vec![closed(shift(&t.boundary))],
         ));
-        let tracking = Bound::new(Spec::Tracking { allowed_db: allowed[i] }, t, 2.0, 0.1);
-        let stability = Bound::new(Spec::Stability { m: specs.m }, t, 2.0, 0.1);
+        let tracking = Bound::new(PointSpec::Tracking { allowed_db: allowed[i] }, t, 2.0, 0.1);
+        let stability = Bound::new(PointSpec::Stability { m: specs.m }, t, 2.0, 0.1);
         series.push(Series::many(
             &format!("bound, w = {} rad/s", t.w),
             color,
@@ -149,7 +149,7 @@ fn bound_edges(bounds: &[Bound]) -> Vec<(f64, f64)> {
     for &phase in &first.phases {
         let mut allowed = first.allowed_at(phase);
         for b in &bounds[1..] {
-            allowed = models::bounds::intersect(&allowed, &b.allowed_at(phase));
+            allowed = models::qft::bounds::intersect(&allowed, &b.allowed_at(phase));
         }
         for iv in allowed {
             for g in [iv.lo, iv.hi] {
@@ -350,7 +350,7 @@ fn reproduction(figures: &serde_json::Value) -> String {
 }
 
 fn tf_html(name: &str, t: &Tf) -> String {
-    let c = |p: &models::poly::Poly| p.coeffs().iter().map(|x| format!("{x:.6e}")).collect::<Vec<_>>().join(", ");
+    let c = |p: &models::lti::poly::Poly| p.coeffs().iter().map(|x| format!("{x:.6e}")).collect::<Vec<_>>().join(", ");
     format!("<p><b>{name}</b>: num = [{}], den = [{}] (descending powers of s)</p>\n", c(&t.num), c(&t.den))
 }
 

@@ -15,9 +15,9 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use models::actuator::Actuator;
-use models::design::Design;
 use models::fmi2::info::{Causality, ModelInfo, UNITS, Unit};
+use models::plant::UncertaintyBox;
+use models::qft::design::Design;
 use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use zip::write::SimpleFileOptions;
@@ -55,7 +55,7 @@ impl Plant {
         }
     }
 
-    fn info(self, actuator: &Actuator) -> ModelInfo {
+    fn info(self, actuator: &UncertaintyBox) -> ModelInfo {
         match self {
             Plant::Linear => models::fmu::actuator_linear::info(actuator),
             Plant::Nonlinear => models::fmu::actuator_nonlinear::info(actuator),
@@ -73,7 +73,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
 
 /// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`, exporting the four FMUs
 /// they hold into a staging folder inside `out` first (removed afterwards).
-pub fn export_ssp(design: &Design, actuator: &Actuator, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
+pub fn export_ssp(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
     let staging = staging_folder(out, "fmus")?;
     let result = export_fmus(design, actuator, &staging).and_then(|fmus| write_ssps(design, actuator, &fmus, out));
     let _ = std::fs::remove_dir_all(&staging);
@@ -96,7 +96,7 @@ fn staging_folder(out: &Path, what: &str) -> Result<PathBuf, ExportError> {
 /// a failure leaves no half-written file.
 pub fn write_ssps(
     design: &Design,
-    actuator: &Actuator,
+    actuator: &UncertaintyBox,
     fmus: &[PathBuf],
     out: &Path,
 ) -> Result<Vec<PathBuf>, ExportError> {
@@ -108,7 +108,7 @@ pub fn write_ssps(
 
 fn stage(
     design: &Design,
-    actuator: &Actuator,
+    actuator: &UncertaintyBox,
     fmus: &[PathBuf],
     out: &Path,
     staging: &Path,
@@ -249,7 +249,7 @@ fn component(w: &mut W, c: &Component) {
 }
 
 /// `SystemStructure.ssd` of the closed loop with `plant`.
-pub fn system_structure(design: &Design, actuator: &Actuator, plant: Plant) -> String {
+pub fn system_structure(design: &Design, actuator: &UncertaintyBox, plant: Plant) -> String {
     let components = [
         Component { name: "reference", info: models::fmu::force_reference::info() },
         Component { name: "controller", info: models::fmu::qft_controller::info(design) },
@@ -309,7 +309,7 @@ mod tests {
     #[test]
     fn the_ssd_wires_the_loop_and_binds_the_design() {
         let d = Design::paper();
-        let ssd = system_structure(&d, &Actuator::paper(), Plant::Linear);
+        let ssd = system_structure(&d, &UncertaintyBox::paper(), Plant::Linear);
         for c in [
             r#"startElement="reference" startConnector="r" endElement="controller" endConnector="r""#,
             r#"startElement="controller" startConnector="u" endElement="plant" endConnector="V""#,
@@ -323,14 +323,14 @@ mod tests {
         }
         let k1 = num(d.controller.num.coeffs()[0]);
         assert!(ssd.contains(r#"<ssv:Parameter name="K_num[1]""#) && ssd.contains(&k1));
-        let nonlinear = system_structure(&d, &Actuator::paper(), Plant::Nonlinear);
+        let nonlinear = system_structure(&d, &UncertaintyBox::paper(), Plant::Nonlinear);
         assert!(nonlinear.contains(r#"source="resources/ActuatorNonlinear.fmu""#));
         assert!(nonlinear.contains(r#"<ssv:Parameter name="beta""#));
     }
 
     #[test]
     fn elements_come_in_schema_order() {
-        let ssd = system_structure(&Design::paper(), &Actuator::paper(), Plant::Linear);
+        let ssd = system_structure(&Design::paper(), &UncertaintyBox::paper(), Plant::Linear);
         let order = [
             "<ssd:System ",
             "<ssd:Elements>",

@@ -4,7 +4,7 @@
 //!
 //! `--nonlinear` closes the loop around the nonlinear actuator instead: the compensator
 //! ([`models::compensator::Compensator`], limits +-10 V and anti-windup as in the controller FMU)
-//! and [`models::nonlinear::NonlinearActuator`] (at its operating point) advance together at
+//! and [`models::plant::nonlinear::NonlinearSimulator`] (at its operating point) advance together at
 //! the `--dt` communication step, `u` computed from the force of the same instant (no delay)
 //! and held over the step. `F` is the force deviation from the operating point, as the
 //! `ActuatorNonlinear` FMU reports it: the reference of the nonlinear co-simulations and of the
@@ -13,9 +13,10 @@
 use std::process::ExitCode;
 
 use models::compensator::Compensator;
-use models::error::{DesignError, NonlinearError};
-use models::nonlinear::{NonlinearActuator, NonlinearParams};
-use models::tf::Tf;
+use models::lti::tf::Tf;
+use models::plant::NonlinearError;
+use models::plant::nonlinear::{NonlinearPlant, NonlinearSimulator};
+use models::qft::DesignError;
 
 use crate::inputs::{InputError, StepArgs, design};
 
@@ -49,13 +50,13 @@ pub enum StepError {
 
 /// The nonlinear loop's samples `(t, F - F0)` at `0, dt, ..., n dt`.
 fn nonlinear_loop(
-    d: &models::design::Design,
-    plant: &models::actuator::PlantParams,
+    d: &models::qft::design::Design,
+    plant: &models::plant::Plant,
     args: &Args,
 ) -> Result<(Vec<f64>, Vec<f64>), StepError> {
     let (n, dt) = (args.step.steps(), args.step.dt);
     let fail = |t: f64| move |source: NonlinearError| StepError::Nonlinear { t, source };
-    let mut actuator = NonlinearActuator::new(NonlinearParams::from_linear(plant)).map_err(fail(0.0))?;
+    let mut actuator = NonlinearSimulator::new(NonlinearPlant::from_linear(plant)).map_err(fail(0.0))?;
     let mut compensator = Compensator::new(
         &d.controller,
         &d.prefilter,
@@ -117,8 +118,8 @@ mod tests {
 
     #[test]
     fn the_nonlinear_loop_starts_at_the_operating_point_and_settles() {
-        let d = models::design::Design::paper();
-        let plant = models::actuator::Actuator::paper().nominal();
+        let d = models::qft::design::Design::paper();
+        let plant = models::plant::UncertaintyBox::paper().nominal();
         let (t, f) = nonlinear_loop(&d, &plant, &args(true, 1000.0)).unwrap();
         assert_eq!((t.len(), f.len()), (3001, 3001));
         assert!((t[3000] - 3.0).abs() < 1e-12 && f[0].abs() < 1e-9);
@@ -128,8 +129,8 @@ mod tests {
     #[test]
     fn a_small_nonlinear_step_stays_near_the_linear_loop() {
         // 100 N: the valve opens 0.2 mm, far beyond the 2 um dead band, and nothing saturates.
-        let d = models::design::Design::paper();
-        let plant = models::actuator::Actuator::paper().nominal();
+        let d = models::qft::design::Design::paper();
+        let plant = models::plant::UncertaintyBox::paper().nominal();
         let (_, nonlinear) = nonlinear_loop(&d, &plant, &args(true, 100.0)).unwrap();
         let t = plant.tf().series(&d.controller).feedback(&Tf::gain(1.0));
         let (_, linear) = d.prefilter.series(&t).to_ss().unwrap().step(3.0, 1e-3).unwrap();

@@ -9,9 +9,9 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use models::actuator::{Actuator, Param, grid};
-use models::analysis::{analyze, dense_grid};
-use models::design::Design;
+use models::plant::{Param, UncertaintyBox, grid};
+use models::qft::analysis::{analyze, dense_grid};
+use models::qft::design::Design;
 
 /// Best wall time of `runs` calls, in seconds, after one warm-up call.
 fn best_of(runs: usize, mut f: impl FnMut()) -> f64 {
@@ -37,7 +37,7 @@ fn numpy_seconds(root: &Path) -> Option<f64> {
 }
 
 fn main() {
-    let a = Actuator::paper();
+    let a = UncertaintyBox::paper();
     let plants = grid(&a, &Param::ALL, 3).expect("paper grid");
     let design = Design::paper();
     let dense = dense_grid(2000);

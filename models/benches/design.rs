@@ -4,12 +4,12 @@
 //!
 //! Run: `cargo bench -p models --bench design`
 
-use models::actuator::Actuator;
-use models::qft::{Options, Timings, design};
-use models::specs::Specs;
+use models::plant::UncertaintyBox;
+use models::qft::engine::{Options, Timings, design};
+use models::qft::specs::Specs;
 
 fn main() {
-    let (actuator, specs, options) = (Actuator::paper(), Specs::paper(), Options::default());
+    let (actuator, specs, options) = (UncertaintyBox::paper(), Specs::paper(), Options::default());
     let runs: Vec<Timings> = (0..3)
         .map(|_| design(&actuator, &specs, &options).expect("the paper's actuator has a design").timings)
         .collect();

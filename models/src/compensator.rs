@@ -17,9 +17,9 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::LtiError;
-use crate::ss::{Ss, Stepper};
-use crate::tf::Tf;
+use crate::lti::LtiError;
+use crate::lti::ss::{Ss, Stepper};
+use crate::lti::tf::Tf;
 
 /// The most samples one communication step may hold in sampled mode.
 pub const MAX_SAMPLES_PER_STEP: f64 = 1e6;
@@ -146,7 +146,7 @@ impl Compensator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::design::Design;
+    use crate::qft::design::Design;
 
     /// 1/s controller, unit prefilter: u = integral of (r - y).
     fn integrator(u_max: f64, ts: f64) -> Compensator {

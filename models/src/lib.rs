@@ -4,11 +4,25 @@
 //!
 //! ## A tour
 //!
+//! The crate is in wings, each a folder whose `mod.rs` says what lives there and what it may
+//! import; the arrows below are the only imports between them (no cycles):
+//!
+//! ```text
+//! lti  <-  plant  <-  qft  <-  compensator  <-  fmu  ->  fmi2
+//!   (poly, tf, ss)  (box, plant,  (specs, templates, bounds,   (u = sat(K (F r - y)))  (the FMU models   (the FMI 2.0
+//!                    samplers,     shaping, prefilter,                                   and their        plumbing,
+//!                    nonlinear)    analysis, engine, design)                             registry)        once)
+//! ```
+//! plus three leaves any wing may use: [`paper`] (the paper's published figures), [`step_info`]
+//! (step-response figures) and `files` (text helpers of the file readers).
+//!
+//! ## A tour
+//!
 //! Polynomials and transfer functions use python-control's vocabulary and its coefficient
 //! order (descending powers of `s`):
 //!
 //! ```
-//! use models::tf::Tf;
+//! use models::lti::tf::Tf;
 //! // 1/(0.035 s + 1): the valve lag of the paper, -3 dB at its corner frequency.
 //! let lag = Tf::new(vec![1.0], vec![0.035, 1.0], "valve").unwrap();
 //! assert!((lag.mag_db(1.0 / 0.035) + 3.0103).abs() < 1e-4);
@@ -16,54 +30,43 @@
 //! assert!((closed.dcgain() - 10.0 / 11.0).abs() < 1e-12);
 //! ```
 //!
-//! The actuator of the paper is [`actuator::Actuator::paper`]: ten uncertain parameters with
-//! SI units. A plant set is a Cartesian grid over any of them:
+//! The actuator of the paper is [`plant::UncertaintyBox::paper`]: ten uncertain parameters with
+//! SI units. One point of the box is a [`plant::Plant`]; a plant set is drawn from the box by a
+//! sampler, here the Cartesian grid:
 //!
 //! ```
-//! use models::actuator::{grid, Actuator, Param};
-//! let plants = grid(&Actuator::paper(), &Param::ALL, 3).unwrap();
+//! use models::plant::{grid, Param, UncertaintyBox};
+//! let plants = grid(&UncertaintyBox::paper(), &Param::ALL, 3).unwrap();
 //! assert_eq!(plants.len(), 59049);
-//! let (gain_db, phase_deg) = plants[0].nichols(5.0);
+//! let (phase_deg, gain_db) = plants[0].nichols(5.0);
 //! assert!(gain_db > 61.0 && phase_deg < -97.0);
 //! ```
 //!
 //! The robust analysis of a controller `K` and prefilter `F` over such a set is
-//! [`analysis::analyze`]; the paper's own `K`, `F` and specs are [`design::Design::paper`].
+//! [`qft::analysis::analyze`]; the paper's own `K`, `F` and specs are [`qft::design::Design::paper`];
+//! the automatic design is [`qft::engine::design`].
 //!
 //! ## Modules
-//! - [`poly`], [`tf`], [`ss`]: LTI algebra, frequency response, ZOH discretisation, simulation.
-//! - [`actuator`]: the linear plant `G(s; p)`, the uncertainty box, plant files, plant grids.
-//! - [`nonlinear`] and [`ode`]: the nonlinear actuator and its error-controlled integrator.
-//! - [`specs`]: the paper's tracking bounds and design frequencies.
-//! - [`design`]: a design (controller, prefilter, specs) and its JSON file.
-//! - [`analysis`]: robust analysis over a plant set.
-//! - [`templates`], [`bounds`], [`shaping`], [`prefilter`]: the QFT design steps (templates and
-//!   their outlines, Horowitz bounds and the U-contour, fixed-structure loop shaping, LP prefilter).
-//! - [`qft`]: the design engine that runs them, checks densely, corrects and verifies.
+//! - [`lti`]: LTI algebra, frequency response, ZOH discretisation, simulation.
+//! - [`plant`]: the uncertainty box, one plant `G(s; p)`, plant files, the plant samplers, the
+//!   nonlinear actuator and its error-controlled integrator.
+//! - [`qft`]: specs, templates, bounds, loop shaping, prefilter fit, robust analysis, the design
+//!   engine, and the design file.
 //! - [`compensator`]: `u = sat(K (F r - y))` as it runs, continuous or sampled, with anti-windup.
-//! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the three models
-//!   behind the FMUs.
+//! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the four models
+//!   behind the FMUs with their registry.
 //! - [`step_info`]: overshoot, rise and settling time, steady-state error of a step response.
 //! - [`paper`]: the paper's published figures, the reference of the reproduction.
-//! - [`error`]: one error enum per domain.
+//!
+//! Each wing has its own error enum(s) beside its code: [`lti::LtiError`], [`plant::PlantError`],
+//! [`plant::NonlinearError`], [`qft::DesignError`], [`qft::QftDesignError`].
 
-pub mod actuator;
-pub mod analysis;
-pub mod bounds;
 pub mod compensator;
-pub mod design;
-pub mod error;
+mod files;
 pub mod fmi2;
 pub mod fmu;
-pub mod nonlinear;
-pub mod ode;
+pub mod lti;
 pub mod paper;
-pub mod poly;
-pub mod prefilter;
+pub mod plant;
 pub mod qft;
-pub mod shaping;
-pub mod specs;
-pub mod ss;
 pub mod step_info;
-pub mod templates;
-pub mod tf;

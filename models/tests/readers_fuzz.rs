@@ -1,9 +1,9 @@
-//! Fuzzing of the two file readers: the plant TOML (`Actuator::from_toml_str`) and the design JSON
+//! Fuzzing of the two file readers: the plant TOML (`UncertaintyBox::from_toml_str`) and the design JSON
 //! (`Design::from_json`).
 //!
 //! Inputs: (a) arbitrary Unicode strings, byte soups (read lossily as UTF-8), soups of the
 //! characters each syntax is made of, and the valid file cut or spliced with random text at a
-//! random place; (b) structured mutations of the valid files (`Actuator::paper().to_toml()` and
+//! random place; (b) structured mutations of the valid files (`UncertaintyBox::paper().to_toml()` and
 //! `Design::paper().to_json()`, rebuilt here line by line so that the place of each mutation is
 //! known): a key or table deleted, duplicated or renamed, an unknown key added, a value replaced by
 //! a token (NaN, inf, 1e400, 1e-400, integers beyond 64 bits, strings, arrays, tables, booleans,
@@ -34,9 +34,11 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use models::actuator::{Actuator, Param};
-use models::design::Design;
-use models::error::{DesignError, LtiError, PlantError};
+use models::lti::LtiError;
+use models::plant::PlantError;
+use models::plant::{Param, UncertaintyBox};
+use models::qft::DesignError;
+use models::qft::design::Design;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
@@ -82,8 +84,8 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 
 /// Reads a plant file under `catch_unwind` and checks the properties every input must have;
 /// returns the result for the mutation-specific checks.
-fn check_plant(text: &str) -> Result<Result<Actuator, PlantError>, TestCaseError> {
-    let result = catch_unwind(AssertUnwindSafe(|| Actuator::from_toml_str(text)))
+fn check_plant(text: &str) -> Result<Result<UncertaintyBox, PlantError>, TestCaseError> {
+    let result = catch_unwind(AssertUnwindSafe(|| UncertaintyBox::from_toml_str(text)))
         .map_err(|p| TestCaseError::fail(format!("panic `{}` on plant input {text:?}", panic_message(&*p))))?;
     match &result {
         Ok(a) => check_accepted_plant(text, a)?,
@@ -92,7 +94,7 @@ fn check_plant(text: &str) -> Result<Result<Actuator, PlantError>, TestCaseError
     Ok(result)
 }
 
-fn check_accepted_plant(text: &str, a: &Actuator) -> Result<(), TestCaseError> {
+fn check_accepted_plant(text: &str, a: &UncertaintyBox) -> Result<(), TestCaseError> {
     for p in Param::ALL {
         let r = a.range(p);
         for (field, v) in [("nominal", r.nominal), ("min", r.min), ("max", r.max)] {
@@ -100,7 +102,7 @@ fn check_accepted_plant(text: &str, a: &Actuator) -> Result<(), TestCaseError> {
         }
         prop_assert!(r.min <= r.nominal && r.nominal <= r.max, "accepted {} {r:?} from {text:?}", p.name());
     }
-    let again = Actuator::from_toml_str(&a.to_toml());
+    let again = UncertaintyBox::from_toml_str(&a.to_toml());
     prop_assert_eq!(again.as_ref(), Ok(a), "to_toml of the accepted {:?} does not read back", text);
     Ok(())
 }
@@ -168,7 +170,7 @@ fn check_plant_error(text: &str, e: &PlantError) -> Result<(), TestCaseError> {
 }
 
 /// The paper's plant file as a list of tables, each a list of `key = value` texts, rendered
-/// exactly as `Actuator::to_toml` writes it.
+/// exactly as `UncertaintyBox::to_toml` writes it.
 #[derive(Debug, Clone)]
 struct PlantDoc {
     tables: Vec<(String, Vec<(String, String)>)>,
@@ -177,7 +179,7 @@ struct PlantDoc {
 
 impl PlantDoc {
     fn paper() -> PlantDoc {
-        let a = Actuator::paper();
+        let a = UncertaintyBox::paper();
         let tables = Param::ALL
             .iter()
             .map(|&p| {
@@ -377,7 +379,7 @@ enum PlantExpect {
 
 fn mutate_plant(m: &PlantMutation) -> (String, PlantExpect) {
     use PlantMutation::*;
-    let paper = Actuator::paper();
+    let paper = UncertaintyBox::paper();
     let mut doc = PlantDoc::paper();
     let name = |t: usize| Param::ALL[t].name().to_string();
     let expect = match *m {
@@ -469,8 +471,8 @@ fn mutate_plant(m: &PlantMutation) -> (String, PlantExpect) {
 
 #[test]
 fn the_plant_model_of_the_fuzzer_is_the_paper_file() {
-    assert_eq!(PlantDoc::paper().render(), Actuator::paper().to_toml());
-    assert_eq!(Actuator::from_toml_str(&PlantDoc::paper().render()).unwrap(), Actuator::paper());
+    assert_eq!(PlantDoc::paper().render(), UncertaintyBox::paper().to_toml());
+    assert_eq!(UncertaintyBox::from_toml_str(&PlantDoc::paper().render()).unwrap(), UncertaintyBox::paper());
 }
 
 /// (a) Arbitrary text: Unicode strings, lossy byte soups, TOML-alphabet soups.
@@ -490,7 +492,7 @@ fn plant_reader_survives_arbitrary_text() {
 fn plant_reader_survives_spliced_files() {
     let strategy = (any::<Index>(), any::<Index>(), "[\\[\\]a-z0-9_=\"'.,{}# \n+\\-]{0,12}");
     fuzz(10_000, strategy, |(at, cut, insert)| {
-        let text = Actuator::paper().to_toml();
+        let text = UncertaintyBox::paper().to_toml();
         let at = floor_char_boundary(&text, at.index(text.len() + 1));
         let truncated = &text[..floor_char_boundary(&text, cut.index(text.len() + 1))];
         let _ = check_plant(truncated)?;
@@ -1102,7 +1104,7 @@ fn design_reader_survives_arbitrary_text() {
 fn deep_nesting_is_an_error_not_a_crash() {
     for depth in [64, 1000, 100_000] {
         let toml = format!("[ke]\nnominal = {}1{}\n", "[".repeat(depth), "]".repeat(depth));
-        let err = Actuator::from_toml_str(&toml).unwrap_err();
+        let err = UncertaintyBox::from_toml_str(&toml).unwrap_err();
         assert!(!err.to_string().contains('\n') && err.to_string().len() < 300, "{err}");
         let json = format!("{{\"controller\": {{\"num\": {}1{}}}}}", "[".repeat(depth), "]".repeat(depth));
         let err = Design::from_json(&json).unwrap_err().to_string();

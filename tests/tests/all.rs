@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use e2e::{qft, qft_json};
-use models::actuator::Actuator;
+use models::plant::UncertaintyBox;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("qft-e2e-all-{name}-{}", std::process::id()));
@@ -64,7 +64,7 @@ fn every_file_from_the_default_plant_and_the_design_verifies() {
 fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
     let dir = scratch("infeasible");
     // A wider valve uncertainty (ksp 0.0009..0.0015 m/V) is beyond the paper's PDD2 structure.
-    let text = Actuator::paper().to_toml().replacen("min = 1.1e-3", "min = 9e-4", 1).replacen(
+    let text = UncertaintyBox::paper().to_toml().replacen("min = 1.1e-3", "min = 9e-4", 1).replacen(
         "max = 1.3e-3",
         "max = 1.5e-3",
         1,

@@ -2,8 +2,8 @@
 //! exit status 2 and a message that names the field.
 
 use e2e::{floats, qft, qft_json};
-use models::actuator::Actuator;
 use models::paper::{TABLE2, TABLE3};
+use models::plant::UncertaintyBox;
 
 fn assert_close(got: &[f64], want: &[f64], tol: f64, what: &str) {
     assert_eq!(got.len(), want.len(), "{what}");
@@ -49,7 +49,7 @@ fn an_explicit_plant_file_gives_the_same_result_as_the_default() {
     let dir = std::env::temp_dir().join(format!("qft-e2e-plant-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("paper.toml");
-    std::fs::write(&path, Actuator::paper().to_toml()).unwrap();
+    std::fs::write(&path, UncertaintyBox::paper().to_toml()).unwrap();
     let args = ["analyze", "--json", "--vary", "ke,C,tau", "--dense", "300"];
     let default = qft_json(&args);
     let mut with_file = args.to_vec();
@@ -84,12 +84,12 @@ fn bad_flags_and_files_exit_2_naming_the_field() {
     refused(&["analyze", "--dense", "1"], &["--dense 1"]);
     refused(&["analyze", "--plant", "/nonexistent/plant.toml"], &["/nonexistent/plant.toml"]);
 
-    let plant = Actuator::paper().to_toml().replacen("min = 5e4", "min = 2e5", 1);
+    let plant = UncertaintyBox::paper().to_toml().replacen("min = 5e4", "min = 2e5", 1);
     refused(&["analyze", "--plant", &write("minmax.toml", &plant)], &["`ke`", "min", "max"]);
-    let plant = Actuator::paper().to_toml().replacen("nominal = 2e1", "nominal = nan", 1);
+    let plant = UncertaintyBox::paper().to_toml().replacen("nominal = 2e1", "nominal = nan", 1);
     refused(&["analyze", "--plant", &write("nan.toml", &plant)], &["`ma`", "`nominal`", "NaN"]);
 
-    let design: serde_json::Value = serde_json::from_str(&models::design::Design::paper().to_json()).unwrap();
+    let design: serde_json::Value = serde_json::from_str(&models::qft::design::Design::paper().to_json()).unwrap();
     let mut improper = design.clone();
     improper["controller"]["num"] = serde_json::json!([1.0, 0.0, 0.0, 0.0, 0.0]);
     refused(&["analyze", "--design", &write("improper.json", &improper.to_string())], &["controller", "improper"]);

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use e2e::{floats, qft, qft_json};
-use models::actuator::{Actuator, Param};
+use models::plant::{Param, UncertaintyBox};
 use models::step_info::StepInfo;
 
 fn scratch(name: &str) -> PathBuf {
@@ -44,7 +44,7 @@ fn figures(row: &[String]) -> [f64; 4] {
 
 /// The paper's plant file with `values` as the nominal plant (ranges unchanged).
 fn plant_at(values: &[f64; 10], path: &Path) {
-    let a = Actuator::paper();
+    let a = UncertaintyBox::paper();
     let text: String = Param::ALL
         .iter()
         .zip(values)

@@ -6,8 +6,8 @@
 use std::path::{Path, PathBuf};
 
 use e2e::{floats, qft, qft_json};
-use models::actuator::Actuator;
-use models::design::Design;
+use models::plant::UncertaintyBox;
+use models::qft::design::Design;
 
 /// A fresh directory for one test's files.
 fn scratch(name: &str) -> PathBuf {
@@ -18,7 +18,7 @@ fn scratch(name: &str) -> PathBuf {
 
 /// The paper's plant file with one parameter's nominal, min and max replaced.
 fn plant_with(param: &str, nominal: f64, min: f64, max: f64) -> String {
-    let text = Actuator::paper().to_toml();
+    let text = UncertaintyBox::paper().to_toml();
     let start = text.find(&format!("[{param}]")).unwrap();
     let end = start + text[start..].find("\n\n").unwrap();
     let section = format!(
@@ -27,8 +27,8 @@ fn plant_with(param: &str, nominal: f64, min: f64, max: f64) -> String {
     );
     let plant = format!("{}{}{}", &text[..start], section, &text[end..]);
     // The file must be read back with exactly the new range.
-    let a = Actuator::from_toml_str(&plant).unwrap();
-    let r = a.range(models::actuator::Param::from_name(param).unwrap());
+    let a = UncertaintyBox::from_toml_str(&plant).unwrap();
+    let r = a.range(models::plant::Param::from_name(param).unwrap());
     assert_eq!((r.nominal, r.min, r.max), (nominal, min, max));
     plant
 }
@@ -53,7 +53,7 @@ fn design_and_verify(dir: &Path, plant: Option<&Path>, flags: &[&str]) -> (serde
     // Integral action and a proper controller; the specs are the paper's.
     assert_eq!(*design.controller.den.coeffs().last().unwrap(), 0.0);
     assert!(design.controller.num.degree() <= design.controller.den.degree());
-    assert_eq!(design.specs, models::specs::Specs::paper());
+    assert_eq!(design.specs, models::qft::specs::Specs::paper());
     let mut check = vec!["analyze", "--json", "--design", out.to_str().unwrap()];
     if let Some(p) = &plant_args {
         check.extend(p);
@@ -175,7 +175,7 @@ fn bad_flags_and_files_exit_2() {
     refused(&["design", "--m=-1", "--out", o], 2, &["--m -1"], &out);
     refused(&["design", "--structure", "lqr", "--out", o], 2, &["--structure lqr", "pdd2 or pid"], &out);
     refused(&["design", "--plant", "/nonexistent/plant.toml", "--out", o], 2, &["/nonexistent/plant.toml"], &out);
-    let plant = Actuator::paper().to_toml().replacen("min = 5e4", "min = 2e5", 1);
+    let plant = UncertaintyBox::paper().to_toml().replacen("min = 5e4", "min = 2e5", 1);
     let path = dir.join("minmax.toml");
     std::fs::write(&path, plant).unwrap();
     refused(&["design", "--plant", path.to_str().unwrap(), "--out", o], 2, &["`ke`", "min", "max"], &out);

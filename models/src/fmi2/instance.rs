@@ -602,8 +602,8 @@ mod tests {
     use std::sync::{Arc, Mutex};
 
     use super::*;
-    use crate::actuator::Actuator;
     use crate::fmu::actuator_linear::{ActuatorLinear, info};
+    use crate::plant::UncertaintyBox;
 
     #[derive(Clone, Default)]
     struct Recorder(Arc<Mutex<Vec<String>>>);
@@ -624,7 +624,7 @@ mod tests {
         let log = Recorder::default();
         let i = Instance::new(
             "p",
-            info(&Actuator::paper()),
+            info(&UncertaintyBox::paper()),
             Box::new(ActuatorLinear::default()),
             Box::new(log.clone()),
             false,

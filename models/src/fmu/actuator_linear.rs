@@ -3,10 +3,10 @@
 //! the step size. The output is the force deviation from the operating point the linearisation
 //! is taken at.
 
-use crate::actuator::{Actuator, Param};
 use crate::fmi2::info::{DefaultExperiment, Dependency, ModelInfo, Variable};
 use crate::fmi2::instance::Model;
-use crate::ss::Stepper;
+use crate::lti::ss::Stepper;
+use crate::plant::{Param, UncertaintyBox};
 
 const V: usize = 0;
 const F: usize = 1;
@@ -14,7 +14,7 @@ const X: usize = 2;
 const FIRST_PARAM: usize = 3;
 
 /// The model description, parameters starting at the actuator's nominal values.
-pub fn info(actuator: &Actuator) -> ModelInfo {
+pub fn info(actuator: &UncertaintyBox) -> ModelInfo {
     let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
     let mut variables = vec![
         Variable::input(

@@ -1,4 +1,4 @@
-//! `ActuatorNonlinear`: the nonlinear actuator of [`crate::nonlinear`] (valve lag with
+//! `ActuatorNonlinear`: the nonlinear actuator of [`crate::plant::nonlinear`] (valve lag with
 //! saturation and dead band, square-root orifices, chambers with bulk modulus, leakage,
 //! mechanics, pressure limits), integrated with error control inside each communication step.
 //!
@@ -6,10 +6,10 @@
 //! environment preloaded by `F0`). `F` is the force deviation from that point, so that the
 //! FMU plugs into the same loop as `ActuatorLinear`; `F_contact` is the total contact force.
 
-use crate::actuator::Actuator;
 use crate::fmi2::info::{Causality, DefaultExperiment, Dependency, Initial, ModelInfo, Variability, Variable};
 use crate::fmi2::instance::Model;
-use crate::nonlinear::{NonlinearActuator, NonlinearParams, State};
+use crate::plant::UncertaintyBox;
+use crate::plant::nonlinear::{NonlinearPlant, NonlinearSimulator, State};
 
 const V: usize = 0;
 const F: usize = 1;
@@ -36,14 +36,14 @@ const EXTRAS: [(&str, Option<&str>, &str); 10] = [
     ("dp_lam", Some("Pa"), "pressure drop below which the orifice law turns laminar"),
 ];
 
-fn extras_of(p: &NonlinearParams) -> [f64; 10] {
+fn extras_of(p: &NonlinearPlant) -> [f64; 10] {
     [p.ps, p.pr, p.rho, p.beta, p.cd, p.v_max, p.xdb, p.p_min, p.p_max, p.dp_lam]
 }
 
 /// The model description, parameters starting at the actuator's nominal values and the
-/// extras at [`NonlinearParams::from_linear`]'s defaults.
-pub fn info(actuator: &Actuator) -> ModelInfo {
-    let defaults = NonlinearParams::from_linear(&actuator.nominal());
+/// extras at [`NonlinearPlant::from_linear`]'s defaults.
+pub fn info(actuator: &UncertaintyBox) -> ModelInfo {
+    let defaults = NonlinearPlant::from_linear(&actuator.nominal());
     let mut variables = vec![
         Variable::input(
             "V",
@@ -92,13 +92,13 @@ pub fn info(actuator: &Actuator) -> ModelInfo {
 /// The running model.
 #[derive(Default)]
 pub struct ActuatorNonlinear {
-    actuator: Option<NonlinearActuator>,
+    actuator: Option<NonlinearSimulator>,
 }
 
-fn params_from_values(values: &[f64]) -> Result<NonlinearParams, String> {
+fn params_from_values(values: &[f64]) -> Result<NonlinearPlant, String> {
     let plant = super::plant_from_values(values, FIRST_PARAM)?;
     let e = &values[FIRST_EXTRA..FIRST_EXTRA + 10];
-    let p = NonlinearParams {
+    let p = NonlinearPlant {
         plant,
         ps: e[0],
         pr: e[1],
@@ -118,7 +118,7 @@ fn params_from_values(values: &[f64]) -> Result<NonlinearParams, String> {
 impl Model for ActuatorNonlinear {
     fn initialize(&mut self, values: &[f64], t: f64) -> Result<(), String> {
         let params = params_from_values(values)?;
-        let mut actuator = NonlinearActuator::new(params).map_err(|e| e.to_string())?;
+        let mut actuator = NonlinearSimulator::new(params).map_err(|e| e.to_string())?;
         actuator.set_time(t);
         self.actuator = Some(actuator);
         Ok(())

@@ -18,10 +18,10 @@ pub mod qft_controller;
 
 use std::path::Path;
 
-use crate::actuator::{Actuator, Param, PlantParams};
-use crate::design::Design;
 use crate::fmi2::info::{ModelInfo, Variable};
 use crate::fmi2::instance::Model;
+use crate::plant::{Param, Plant, UncertaintyBox};
+use crate::qft::design::Design;
 
 /// The largest `||A||_1 h` for which a model integrates exactly over a step of `h` seconds
 /// (`exp(A h)` by scaling and squaring). Beyond it the matrix powers the algorithm takes overflow
@@ -57,13 +57,13 @@ fn read_resource(folder: Option<&Path>, file: &str) -> Result<String, String> {
 }
 
 /// The ten Table-1 parameters as fixed FMU parameters starting at `p`.
-fn plant_parameters(p: &PlantParams) -> Vec<Variable> {
+fn plant_parameters(p: &Plant) -> Vec<Variable> {
     Param::ALL.iter().map(|&q| Variable::parameter(q.name(), Some(q.unit()), p.get(q), q.description())).collect()
 }
 
 /// The ten Table-1 parameters read back from `values[first..]`, each checked.
-fn plant_from_values(values: &[f64], first: usize) -> Result<PlantParams, String> {
-    let mut p = PlantParams([0.0; 10]);
+fn plant_from_values(values: &[f64], first: usize) -> Result<Plant, String> {
+    let mut p = Plant([0.0; 10]);
     for (i, &q) in Param::ALL.iter().enumerate() {
         let v = q.check(q.name(), values[first + i]).map_err(|e| e.to_string())?;
         p.set(q, v);
@@ -73,7 +73,8 @@ fn plant_from_values(values: &[f64], first: usize) -> Result<PlantParams, String
 
 /// The factory of the plant binary: `ActuatorLinear` or `ActuatorNonlinear`, by GUID.
 pub fn plant_factory(guid: &str, resources: Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String> {
-    let actuator = Actuator::from_toml_str(&read_resource(resources, "plant.toml")?).map_err(|e| e.to_string())?;
+    let actuator =
+        UncertaintyBox::from_toml_str(&read_resource(resources, "plant.toml")?).map_err(|e| e.to_string())?;
     let (linear, nonlinear) = (actuator_linear::info(&actuator), actuator_nonlinear::info(&actuator));
     if guid == linear.guid() {
         Ok((linear, Box::new(actuator_linear::ActuatorLinear::default())))

@@ -9,10 +9,10 @@
 //! are set, so a master that orders by dependencies closes the loop without an extra delay.
 
 use crate::compensator::Compensator;
-use crate::design::Design;
 use crate::fmi2::info::{DefaultExperiment, Dependency, ModelInfo, Variable};
 use crate::fmi2::instance::Model;
-use crate::tf::Tf;
+use crate::lti::tf::Tf;
+use crate::qft::design::Design;
 
 const R: usize = 0;
 const Y: usize = 1;

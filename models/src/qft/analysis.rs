@@ -4,17 +4,17 @@
 //!
 //! `L = G K` is the loop, `T = L/(1+L)` the closed loop without prefilter, `F T` with it.
 //! The plant sweep runs on all cores (rayon); each plant is evaluated from its parameters in
-//! closed form ([`PlantParams::freqresp`]) against a precomputed `K(jw)`, and `|T|^2` is
+//! closed form ([`Plant::freqresp`]) against a precomputed `K(jw)`, and `|T|^2` is
 //! compared without square roots or logarithms, which keeps the full 59049 x 2000 sweep fast.
 
 use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::actuator::PlantParams;
-use crate::design::Design;
-use crate::poly::Poly;
-use crate::tf::{Tf, db, logspace};
+use crate::lti::poly::Poly;
+use crate::lti::tf::{Tf, db, logspace};
+use crate::plant::Plant;
+use crate::qft::design::Design;
 
 /// The dense frequency grid of the analysis: `n` log-spaced points from 0.01 to 1000 rad/s.
 pub fn dense_grid(n: usize) -> Vec<f64> {
@@ -121,7 +121,7 @@ impl DenseLoop {
 
 /// Analyses `design` over `plants`; `nominal` gives the crossover and bandwidth, `dense` the
 /// frequencies of the stability check.
-pub fn analyze(plants: &[PlantParams], nominal: &PlantParams, design: &Design, dense: &[f64]) -> Analysis {
+pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]) -> Analysis {
     let specs = &design.specs;
     let freqs = &specs.frequencies;
     let k_design: Vec<Complex64> = freqs.iter().map(|&w| design.controller.freqresp(w)).collect();
@@ -180,7 +180,7 @@ pub fn analyze(plants: &[PlantParams], nominal: &PlantParams, design: &Design, d
 }
 
 /// `|T|^2` and `|F T|^2` of one plant at the design frequencies, folded into the extremes.
-fn design_frequencies(p: &PlantParams, freqs: &[f64], k: &[Complex64], f2: &[f64], e: &mut Extremes) {
+fn design_frequencies(p: &Plant, freqs: &[f64], k: &[Complex64], f2: &[f64], e: &mut Extremes) {
     for i in 0..freqs.len() {
         let l = p.freqresp(freqs[i]) * k[i];
         let t2 = l.norm_sqr() / (l + 1.0).norm_sqr();
@@ -204,7 +204,7 @@ struct DenseKernel {
 }
 
 impl DenseKernel {
-    fn new(p: &PlantParams) -> DenseKernel {
+    fn new(p: &Plant) -> DenseKernel {
         let g = p.tf();
         let mut c = [0.0; 5];
         let coeffs = g.den.coeffs();
@@ -232,7 +232,7 @@ impl DenseKernel {
 
 /// The largest `|T(jw)|^2` of one plant over the dense grid, and its first index when it exceeds
 /// `above` (the index search costs a second pass, so it runs only for a new worst plant).
-fn worst_closed_loop(p: &PlantParams, dl: &DenseLoop, above: f64) -> (f64, Option<usize>) {
+fn worst_closed_loop(p: &Plant, dl: &DenseLoop, above: f64) -> (f64, Option<usize>) {
     let kernel = DenseKernel::new(p);
     let least = min_g2_over_t2(&kernel, dl);
     let worst_t2 = kernel.g * kernel.g / least;
@@ -284,7 +284,7 @@ fn min_g2_over_t2_portable(kernel: &DenseKernel, dl: &DenseLoop) -> f64 {
 ///
 /// `roots` carries the closed-loop poles of the previous plant of the sweep: neighbouring plants
 /// have nearby poles, so Newton polishing from them usually replaces the eigenvalue solve.
-fn closed_loop_stable(p: &PlantParams, k: &Tf, roots: &mut Vec<Complex64>) -> bool {
+fn closed_loop_stable(p: &Plant, k: &Tf, roots: &mut Vec<Complex64>) -> bool {
     let g = p.tf();
     let characteristic: Poly = g.den.mul(&k.den).add(&g.num.mul(&k.num));
     if !characteristic.polish_roots(roots) {
@@ -309,17 +309,6 @@ pub fn first_crossing(sys: &Tf, dense: &[f64], level_db: f64) -> Option<f64> {
     Some((0.5 * (lo + hi)).exp())
 }
 
-/// The template of the plant set at `w`: each plant's (phase deg, gain dB) on the Nichols chart.
-pub fn template(plants: &[PlantParams], w: f64) -> Vec<(f64, f64)> {
-    plants
-        .iter()
-        .map(|p| {
-            let (gain, phase) = p.nichols(w);
-            (phase, gain)
-        })
-        .collect()
-}
-
 /// `20 log10 |sys(jw)|` at each frequency.
 pub fn mag_db(sys: &Tf, w: &[f64]) -> Vec<f64> {
     w.iter().map(|&x| db(sys.freqresp(x).norm())).collect()
@@ -328,31 +317,17 @@ pub fn mag_db(sys: &Tf, w: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::{Actuator, Param, grid};
     use crate::paper::TABLE3;
+    use crate::plant::{Param, UncertaintyBox, grid};
 
     #[test]
     fn table_3_is_reproduced_with_the_five_main_parameters() {
-        let a = Actuator::paper();
+        let a = UncertaintyBox::paper();
         let plants = grid(&a, &Param::parse_list("ke,Ks,Kp,C,d").unwrap(), 3).unwrap();
         let r = analyze(&plants, &a.nominal(), &Design::paper(), &dense_grid(200));
         for (i, (max, min)) in TABLE3.iter().enumerate() {
             assert!((r.cl_max_db[i] - max).abs() < 0.01, "max at {}: {}", r.frequencies[i], r.cl_max_db[i]);
             assert!((r.cl_min_db[i] - min).abs() < 0.01, "min at {}: {}", r.frequencies[i], r.cl_min_db[i]);
-        }
-    }
-
-    #[test]
-    fn template_at_5_rad_s_has_the_papers_extents() {
-        let plants = grid(&Actuator::paper(), &Param::ALL, 3).unwrap();
-        let t = template(&plants, 5.0);
-        let gains = t.iter().map(|p| p.1);
-        let phases = t.iter().map(|p| p.0);
-        let (gmin, gmax) = (gains.clone().fold(f64::MAX, f64::min), gains.fold(f64::MIN, f64::max));
-        let (pmin, pmax) = (phases.clone().fold(f64::MAX, f64::min), phases.fold(f64::MIN, f64::max));
-        // DESIGN.md: 61.37..76.09 dB and -102.25..-97.94 degrees (two decimals).
-        for (got, want) in [(gmin, 61.37), (gmax, 76.09), (pmin, -102.25), (pmax, -97.94)] {
-            assert!((got - want).abs() <= 0.005 + 1e-9, "{got} vs {want}");
         }
     }
 
@@ -370,7 +345,7 @@ mod tests {
 
     #[test]
     fn worst_closed_loop_matches_the_transfer_function_sweep() {
-        let a = Actuator::paper();
+        let a = UncertaintyBox::paper();
         let d = Design::paper();
         let p = a.nominal();
         let w = dense_grid(2000);
@@ -387,7 +362,7 @@ mod tests {
     #[test]
     fn an_unstable_loop_is_counted() {
         // Ten times the paper's gain destabilises the nominal loop.
-        let a = Actuator::paper();
+        let a = UncertaintyBox::paper();
         let mut d = Design::paper();
         assert!(closed_loop_stable(&a.nominal(), &d.controller, &mut Vec::new()));
         d.controller.num = d.controller.num.scale(10.0);
@@ -399,7 +374,7 @@ mod tests {
         let k = Design::paper().controller;
         let mut warm = Vec::new();
         let (mut polished, mut worst) = (0, 0.0f64);
-        for p in grid(&Actuator::paper(), &Param::ALL, 3).unwrap().iter().step_by(7) {
+        for p in grid(&UncertaintyBox::paper(), &Param::ALL, 3).unwrap().iter().step_by(7) {
             let g = p.tf();
             let ch = g.den.mul(&k.den).add(&g.num.mul(&k.num));
             let cold = ch.roots().unwrap();

@@ -1,8 +1,8 @@
 //! The specifications a QFT design is made for: design frequencies, tracking bounds `Bu`/`Bl`
 //! and the robust stability margin `M` (paper section IV).
 
-use crate::poly::Poly;
-use crate::tf::Tf;
+use crate::lti::poly::Poly;
+use crate::lti::tf::Tf;
 
 /// The paper's design frequencies in rad/s (its text's "15" is "1, 5").
 pub const PAPER_FREQUENCIES: [f64; 10] = [0.01, 0.05, 0.1, 0.5, 1.0, 5.0, 10.0, 50.0, 70.0, 100.0];
@@ -43,8 +43,8 @@ impl Specs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lti::tf::db;
     use crate::paper::TABLE2;
-    use crate::tf::db;
 
     #[test]
     fn tracking_bounds_reproduce_table_2() {

@@ -10,9 +10,9 @@
 //! ## Specs of one plant: exact, in closed form
 //! Robust stability `|L/(1+L)| <= M`, output sensitivity `|1/(1+L)| <= Ws`, input disturbance
 //! `|G/(1+L)| <= Wd` and control effort `|K/(1+L)| <= Wu` are each, for one plant at a given
-//! phase, a quadratic inequality `a r^2 + b r + c >= 0` in `r = |L0|` (see [`Spec::quadratic`]).
+//! phase, a quadratic inequality `a r^2 + b r + c >= 0` in `r = |L0|` (see [`PointSpec::quadratic`]).
 //! Its roots give the forbidden gains of that plant exactly; the union over the template's
-//! outline ([`crate::templates::Template::outline`]) is forbidden. No gain tolerance is needed.
+//! outline ([`crate::qft::templates::Template::outline`]) is forbidden. No gain tolerance is needed.
 //! Each of these specs forbids a region around the critical point `L = -1`, so where the
 //! shifted template would hold `-1` inside its boundary polygon (a plant with a closed-loop pole
 //! on the imaginary axis between the outline's points) the gains are forbidden as well.
@@ -30,7 +30,7 @@ use std::fmt;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::templates::{Template, from_nichols, vertical_extent, wrap180};
+use crate::qft::templates::{Template, from_nichols, vertical_extent, wrap180};
 
 /// The range of `|L0|` (dB) the tracking scan covers; intervals reaching its ends are taken to
 /// continue to infinity.
@@ -60,7 +60,7 @@ impl fmt::Display for BoundKind {
 
 /// A spec at one frequency, with its weight's magnitude there.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Spec {
+pub enum PointSpec {
     /// `|L/(1+L)| <= m` for every plant.
     Stability { m: f64 },
     /// `max_p |T_p| dB - min_p |T_p| dB <= allowed_db`.
@@ -73,14 +73,14 @@ pub enum Spec {
     ControlEffort { wu: f64 },
 }
 
-impl Spec {
+impl PointSpec {
     pub fn kind(&self) -> BoundKind {
         match self {
-            Spec::Stability { .. } => BoundKind::Stability,
-            Spec::Tracking { .. } => BoundKind::Tracking,
-            Spec::Sensitivity { .. } => BoundKind::Sensitivity,
-            Spec::InputDisturbance { .. } => BoundKind::InputDisturbance,
-            Spec::ControlEffort { .. } => BoundKind::ControlEffort,
+            PointSpec::Stability { .. } => BoundKind::Stability,
+            PointSpec::Tracking { .. } => BoundKind::Tracking,
+            PointSpec::Sensitivity { .. } => BoundKind::Sensitivity,
+            PointSpec::InputDisturbance { .. } => BoundKind::InputDisturbance,
+            PointSpec::ControlEffort { .. } => BoundKind::ControlEffort,
         }
     }
 
@@ -93,20 +93,20 @@ impl Spec {
     pub fn quadratic(&self, rp: f64, cos_psi: f64, gp: f64, g0: f64) -> Option<[f64; 3]> {
         let circle = |w2: f64| [w2 * rp * rp, 2.0 * w2 * rp * cos_psi, w2];
         Some(match *self {
-            Spec::Tracking { .. } => return None,
-            Spec::Stability { m } => {
+            PointSpec::Tracking { .. } => return None,
+            PointSpec::Stability { m } => {
                 let m2 = m * m;
                 [rp * rp * (m2 - 1.0), 2.0 * m2 * rp * cos_psi, m2]
             }
-            Spec::Sensitivity { ws } => {
+            PointSpec::Sensitivity { ws } => {
                 let [a, b, c] = circle(ws * ws);
                 [a, b, c - 1.0]
             }
-            Spec::InputDisturbance { wd } => {
+            PointSpec::InputDisturbance { wd } => {
                 let [a, b, c] = circle(wd * wd);
                 [a, b, c - gp * gp]
             }
-            Spec::ControlEffort { wu } => {
+            PointSpec::ControlEffort { wu } => {
                 let [a, b, c] = circle(wu * wu);
                 [a - 1.0 / (g0 * g0), b, c]
             }
@@ -118,20 +118,20 @@ impl Spec {
     /// over the plants (for tracking: spread minus allowed spread). At most 0 means met.
     pub fn excess_db(&self, points: &[(f64, f64)], nominal: (f64, f64), phase: f64, gain: f64) -> f64 {
         let loops = points.iter().map(|&(p, g)| (from_nichols(phase + p - nominal.0, gain + g - nominal.1), g));
-        let db = crate::tf::db;
+        let db = crate::lti::tf::db;
         let worst = |f: &dyn Fn(num_complex::Complex64, f64) -> f64| {
             loops.clone().map(|(l, g)| f(l, g)).fold(f64::NEG_INFINITY, f64::max)
         };
         match *self {
-            Spec::Tracking { allowed_db } => {
+            PointSpec::Tracking { allowed_db } => {
                 let t: Vec<f64> = loops.clone().map(|(l, _)| db((l / (l + 1.0)).norm())).collect();
                 let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
                 hi - lo - allowed_db
             }
-            Spec::Stability { m } => worst(&|l, _| db((l / (l + 1.0)).norm()) - db(m)),
-            Spec::Sensitivity { ws } => worst(&|l, _| -db((l + 1.0).norm()) - db(ws)),
-            Spec::InputDisturbance { wd } => worst(&|l, g| g - db((l + 1.0).norm()) - db(wd)),
-            Spec::ControlEffort { wu } => worst(&|l, _| gain - nominal.1 - db((l + 1.0).norm()) - db(wu)),
+            PointSpec::Stability { m } => worst(&|l, _| db((l / (l + 1.0)).norm()) - db(m)),
+            PointSpec::Sensitivity { ws } => worst(&|l, _| -db((l + 1.0).norm()) - db(ws)),
+            PointSpec::InputDisturbance { wd } => worst(&|l, g| g - db((l + 1.0).norm()) - db(wd)),
+            PointSpec::ControlEffort { wu } => worst(&|l, _| gain - nominal.1 - db((l + 1.0).norm()) - db(wu)),
         }
     }
 }
@@ -197,7 +197,7 @@ pub struct Bound {
 impl Bound {
     /// The bound of `spec` for `template` over a phase grid of `phase_step` degrees; `tol_db` is
     /// the gain tolerance of the tracking scan.
-    pub fn new(spec: Spec, template: &Template, phase_step: f64, tol_db: f64) -> Bound {
+    pub fn new(spec: PointSpec, template: &Template, phase_step: f64, tol_db: f64) -> Bound {
         let (outline, polygon) = (template.outline_offsets(), template.boundary_offsets());
         Bound::from_offsets(spec, template.w, &outline, &polygon, template.nominal.1, phase_step, tol_db)
     }
@@ -206,7 +206,7 @@ impl Bound {
     /// nominal plant of gain `g0_db`: the outline points and the boundary polygon (which may be
     /// empty).
     pub fn from_offsets(
-        spec: Spec,
+        spec: PointSpec,
         w: f64,
         offsets: &[(f64, f64)],
         polygon: &[(f64, f64)],
@@ -226,7 +226,7 @@ impl Bound {
                 let critical =
                     vertical_extent(polygon, wrap180(-180.0 - phase)).map(|(lo, hi)| Interval { lo: -hi, hi: -lo });
                 match spec {
-                    Spec::Tracking { allowed_db } => tracking_allowed(&rp, &cos, critical, allowed_db, tol_db),
+                    PointSpec::Tracking { allowed_db } => tracking_allowed(&rp, &cos, critical, allowed_db, tol_db),
                     _ => {
                         let forbidden = critical
                             .into_iter()
@@ -279,7 +279,7 @@ impl Bound {
 
 /// The gains (dB) where `a r^2 + b r + c < 0` for `r > 0`.
 fn forbidden_db([a, b, c]: [f64; 3]) -> Vec<Interval> {
-    let to_db = |r: f64| if r <= 0.0 { f64::NEG_INFINITY } else { crate::tf::db(r) };
+    let to_db = |r: f64| if r <= 0.0 { f64::NEG_INFINITY } else { crate::lti::tf::db(r) };
     let span =
         |lo: f64, hi: f64| if hi > lo.max(0.0) { vec![Interval { lo: to_db(lo), hi: to_db(hi) }] } else { vec![] };
     if a == 0.0 {
@@ -370,33 +370,33 @@ fn tracking_allowed(
 
 /// The U-contour: the robust stability bound of the high-frequency template, a vertical segment
 /// from `spread.0` to `spread.1` dB about the nominal plant (see
-/// [`crate::templates::high_frequency_spread`]; its length is `V_inf`), sampled every 0.05 dB.
+/// [`crate::qft::templates::high_frequency_spread`]; its length is `V_inf`), sampled every 0.05 dB.
 pub fn u_contour(m: f64, spread: (f64, f64), phase_step: f64) -> Bound {
     let n = ((spread.1 - spread.0) / 0.05).ceil().max(1.0) as usize;
     let offsets: Vec<(f64, f64)> =
         (0..=n).map(|i| (0.0, spread.0 + (spread.1 - spread.0) * i as f64 / n as f64)).collect();
-    Bound::from_offsets(Spec::Stability { m }, f64::INFINITY, &offsets, &[], 0.0, phase_step, 0.0)
+    Bound::from_offsets(PointSpec::Stability { m }, f64::INFINITY, &offsets, &[], 0.0, phase_step, 0.0)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::{Actuator, Param, grid};
+    use crate::plant::{Param, UncertaintyBox, grid};
 
     fn paper_template(w: f64) -> Template {
-        let a = Actuator::paper();
+        let a = UncertaintyBox::paper();
         Template::new(&grid(&a, &Param::ALL, 3).unwrap(), &a.nominal(), w)
     }
 
     /// Every edge of every allowed interval, tested on the template the bound is computed from
-    /// (its outline; [`crate::templates`] tests that the outline has the whole plant set's
+    /// (its outline; [`crate::qft::templates`] tests that the outline has the whole plant set's
     /// closed-loop extremes): the edge meets the spec with equality within `tol` dB of gain (a
     /// point `tol` beyond it, or half-way to the next allowed interval if that is nearer, does not
     /// meet it), and a point 0.5 dB on the good side meets it strictly.
     ///
     /// Edges where a plant of the shifted template comes within 0.3 of `L = -1` are skipped:
     /// there single grid plants make the spec jagged on a scale finer than the 1 dB scan.
-    fn check_edges(spec: Spec, t: &Template, tol: f64) -> usize {
+    fn check_edges(spec: PointSpec, t: &Template, tol: f64) -> usize {
         let b = Bound::new(spec, t, 1.0, 0.1);
         let excess = |phase, gain| spec.excess_db(&t.outline, t.nominal, phase, gain);
         let near_critical = |phase: f64, gain: f64| {
@@ -431,16 +431,16 @@ mod tests {
     fn stability_bound_edges_meet_m_with_equality() {
         for w in [5.0, 50.0] {
             let t = paper_template(w);
-            assert!(check_edges(Spec::Stability { m: 1.4 }, &t, 0.1) > 50);
+            assert!(check_edges(PointSpec::Stability { m: 1.4 }, &t, 0.1) > 50);
         }
     }
 
     #[test]
     fn tracking_bound_edges_meet_the_spread_within_the_tolerance() {
-        let s = crate::specs::Specs::paper();
+        let s = crate::qft::specs::Specs::paper();
         for (i, w) in [(4, 1.0), (5, 5.0), (6, 10.0)] {
             let t = paper_template(w);
-            let spec = Spec::Tracking { allowed_db: s.allowed_db()[i] };
+            let spec = PointSpec::Tracking { allowed_db: s.allowed_db()[i] };
             assert!(check_edges(spec, &t, 0.1) > 50);
         }
     }
@@ -448,21 +448,21 @@ mod tests {
     #[test]
     fn sensitivity_disturbance_and_effort_bound_edges_are_exact() {
         let t = paper_template(10.0);
-        assert!(check_edges(Spec::Sensitivity { ws: 2.0 }, &t, 0.1) > 50);
+        assert!(check_edges(PointSpec::Sensitivity { ws: 2.0 }, &t, 0.1) > 50);
         // |G/(1+L)| <= 0.1 x the nominal plant's gain, |K/(1+L)| <= 20 dB above 1/|G0|.
         let g0 = 10f64.powf(t.nominal.1 / 20.0);
-        assert!(check_edges(Spec::InputDisturbance { wd: 0.1 * g0 }, &t, 0.1) > 50);
-        assert!(check_edges(Spec::ControlEffort { wu: 10.0 / g0 }, &t, 0.1) > 20);
+        assert!(check_edges(PointSpec::InputDisturbance { wd: 0.1 * g0 }, &t, 0.1) > 50);
+        assert!(check_edges(PointSpec::ControlEffort { wu: 10.0 / g0 }, &t, 0.1) > 20);
     }
 
     #[test]
     fn low_frequency_tracking_bounds_are_open_high_frequency_stability_bounds_closed() {
-        let s = crate::specs::Specs::paper();
+        let s = crate::qft::specs::Specs::paper();
         let t = paper_template(1.0);
-        let b = Bound::new(Spec::Tracking { allowed_db: s.allowed_db()[4] }, &t, 1.0, 0.1);
+        let b = Bound::new(PointSpec::Tracking { allowed_db: s.allowed_db()[4] }, &t, 1.0, 0.1);
         assert!(b.is_open() && b.is_satisfiable());
         let t = paper_template(70.0);
-        let b = Bound::new(Spec::Stability { m: 1.4 }, &t, 1.0, 0.1);
+        let b = Bound::new(PointSpec::Stability { m: 1.4 }, &t, 1.0, 0.1);
         assert!(!b.is_open() && b.branches() >= 2, "branches {}", b.branches());
         // Far from -180 degrees every gain is allowed.
         assert_eq!(b.allowed_at(-10.0), vec![Interval::ALL]);
@@ -471,9 +471,9 @@ mod tests {
     #[test]
     fn m_circle_bound_of_a_single_plant_is_the_m_contour() {
         // One plant: at -180 degrees |L/(1+L)| = M where r/(1 - r) = M or r/(r - 1) = M.
-        let b = Bound::from_offsets(Spec::Stability { m: 1.4 }, 1.0, &[(0.0, 0.0)], &[], 0.0, 1.0, 0.1);
+        let b = Bound::from_offsets(PointSpec::Stability { m: 1.4 }, 1.0, &[(0.0, 0.0)], &[], 0.0, 1.0, 0.1);
         let at = b.allowed_at(-180.0);
-        let (lo, hi) = (crate::tf::db(1.4 / 2.4), crate::tf::db(1.4 / 0.4));
+        let (lo, hi) = (crate::lti::tf::db(1.4 / 2.4), crate::lti::tf::db(1.4 / 0.4));
         assert_eq!(at.len(), 2);
         assert!((at[0].hi - lo).abs() < 1e-9 && (at[1].lo - hi).abs() < 1e-9, "{at:?}");
     }
@@ -483,7 +483,7 @@ mod tests {
         let spread = (-13.0, 13.5);
         let u = u_contour(1.4, spread, 1.0);
         let at = u.allowed_at(-180.0);
-        let (lo, hi) = (crate::tf::db(1.4 / 2.4), crate::tf::db(1.4 / 0.4));
+        let (lo, hi) = (crate::lti::tf::db(1.4 / 2.4), crate::lti::tf::db(1.4 / 0.4));
         assert!((at[0].hi - (lo - spread.1)).abs() < 1e-9 && (at[1].lo - (hi - spread.0)).abs() < 1e-9, "{at:?}");
     }
 

@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-use crate::error::LtiError;
+use crate::lti::LtiError;
 
 /// A continuous-time state-space system.
 #[derive(Debug, Clone, PartialEq)]
@@ -195,7 +195,7 @@ impl Stepper {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tf::Tf;
+    use crate::lti::tf::Tf;
 
     #[test]
     fn zoh_of_a_first_order_lag_is_the_known_difference_equation() {

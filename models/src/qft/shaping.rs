@@ -26,11 +26,11 @@
 use num_complex::Complex64;
 use rayon::prelude::*;
 
-use crate::actuator::PlantParams;
-use crate::bounds::{Bound, Interval, intersect};
-use crate::error::QftDesignError;
-use crate::poly::Poly;
-use crate::tf::{Tf, db};
+use crate::lti::poly::Poly;
+use crate::lti::tf::{Tf, db};
+use crate::plant::Plant;
+use crate::qft::QftDesignError;
+use crate::qft::bounds::{Bound, Interval, intersect};
 
 /// A controller structure with a PDD2-type numerator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -139,7 +139,7 @@ impl Candidate {
 /// Where the cheapest candidate's loop, at its least admissible gain, passes above a closed
 /// bound near -180 degrees (phase within 90 degrees of it): the highest such frequency, and the
 /// bound. Passing above the region around `-1` there is what encircles it.
-fn passed_over(c: &Candidate, prepared: &[Prepared]) -> (f64, crate::bounds::BoundKind) {
+fn passed_over(c: &Candidate, prepared: &[Prepared]) -> (f64, crate::qft::bounds::BoundKind) {
     let lambda_db = c.cost();
     prepared
         .iter()
@@ -155,7 +155,7 @@ fn passed_over(c: &Candidate, prepared: &[Prepared]) -> (f64, crate::bounds::Bou
 }
 
 /// True when the nominal closed loop with `controller` has every pole in the open left half plane.
-pub fn nominally_stable(nominal: &PlantParams, controller: &Tf) -> bool {
+pub fn nominally_stable(nominal: &Plant, controller: &Tf) -> bool {
     let g = nominal.tf();
     let characteristic = g.den.mul(&controller.den).add(&g.num.mul(&controller.num));
     characteristic.roots().is_ok_and(|r| r.iter().all(|z| z.re < 0.0))
@@ -170,7 +170,7 @@ pub fn nominally_stable(nominal: &PlantParams, controller: &Tf) -> bool {
 pub fn shape(
     structure: Structure,
     extra: &Tf,
-    nominal: &PlantParams,
+    nominal: &Plant,
     bounds: &[Bound],
     pair: (f64, f64),
     phase_step: f64,
@@ -288,7 +288,7 @@ pub fn lead_lags() -> Vec<Tf> {
 /// shaped on the full grid.
 pub fn shape_with_lead_lag(
     structure: Structure,
-    nominal: &PlantParams,
+    nominal: &Plant,
     bounds: &[Bound],
     pair: (f64, f64),
     phase_step: f64,
@@ -344,8 +344,8 @@ mod tests {
 
     #[test]
     fn ten_times_the_paper_gain_is_nominally_unstable() {
-        let p = crate::actuator::Actuator::paper().nominal();
-        let mut k = crate::design::Design::paper().controller;
+        let p = crate::plant::UncertaintyBox::paper().nominal();
+        let mut k = crate::qft::design::Design::paper().controller;
         assert!(nominally_stable(&p, &k));
         k.num = k.num.scale(10.0);
         assert!(!nominally_stable(&p, &k));

@@ -1,22 +1,22 @@
 //! The QFT design engine: templates, bounds, loop shaping, prefilter and verification, with no
 //! manual step.
 //!
-//! 1. **Templates** ([`crate::templates`]) of the plant grid at the design frequencies and at
+//! 1. **Templates** ([`crate::qft::templates`]) of the plant grid at the design frequencies and at
 //!    [`GUARD_FREQUENCIES`] log-spaced guard frequencies from the first design frequency to the
 //!    top of the dense grid (robust stability must hold at every frequency, not only at ten).
-//! 2. **Bounds** ([`crate::bounds`]): robust tracking at the design frequencies, robust stability
+//! 2. **Bounds** ([`crate::qft::bounds`]): robust tracking at the design frequencies, robust stability
 //!    (and the optional sensitivity, input-disturbance and control-effort specs) at design and
 //!    guard frequencies. The tracking bounds ask for `(1 - reserve)` of the allowed spread, so
 //!    that the prefilter has a band of at least `reserve` times the allowed spread to fit in:
 //!    at 0.01 rad/s the whole allowed spread is 3e-5 dB.
-//! 3. **Loop shaping** ([`crate::shaping`]): the cheapest controller of the structure.
+//! 3. **Loop shaping** ([`crate::qft::shaping`]): the cheapest controller of the structure.
 //! 4. **Dense check and correction**: the loop is analysed over the whole plant grid
-//!    ([`crate::analysis::analyze`], the analysis `qft analyze` runs) on the dense grid. Where
+//!    ([`crate::qft::analysis::analyze`], the analysis `qft analyze` runs) on the dense grid. Where
 //!    `|L/(1+L)|` exceeds `M`, or where the closed-loop spread leaves the prefilter no band
 //!    (a dense frequency where the spread exceeds `(1 - reserve/2)` of the allowed), that
 //!    frequency gets its own template and bound and the loop is shaped again, until nothing is
 //!    violated (at most `max_corrections` times).
-//! 5. **Prefilter** ([`crate::prefilter`]): bands from the closed-loop extremes over the plant
+//! 5. **Prefilter** ([`crate::qft::prefilter`]): bands from the closed-loop extremes over the plant
 //!    grid at the design and dense frequencies, LP fit.
 //! 6. **Verify**: the full analysis of `K` and `F` (tracking, `|F T|` within the bounds, `M` on
 //!    the dense grid, closed-loop poles of every plant), and `|F T|` within the bounds on the dense
@@ -29,16 +29,16 @@
 
 use std::time::Instant;
 
-use crate::actuator::{Actuator, Param, PlantParams, grid};
-use crate::analysis::{Analysis, analyze, dense_grid};
-use crate::bounds::{Bound, BoundKind, Spec};
-use crate::design::Design;
-use crate::error::QftDesignError;
-use crate::prefilter::{self, Band};
-use crate::shaping::{self, Shaped, Structure};
-use crate::specs::Specs;
-use crate::templates::Template;
-use crate::tf::{Tf, logspace};
+use crate::lti::tf::{Tf, logspace};
+use crate::plant::{Param, Plant, UncertaintyBox, grid};
+use crate::qft::QftDesignError;
+use crate::qft::analysis::{Analysis, analyze, dense_grid};
+use crate::qft::bounds::{Bound, BoundKind, PointSpec};
+use crate::qft::design::Design;
+use crate::qft::prefilter::{self, Band};
+use crate::qft::shaping::{self, Shaped, Structure};
+use crate::qft::specs::Specs;
+use crate::qft::templates::Template;
 
 /// Guard frequencies for robust stability, log-spaced from the first design frequency to the
 /// top of the dense grid.
@@ -192,17 +192,17 @@ fn check_options(specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
 }
 
 /// The single-plant specs at `w`: stability and any weighted spec.
-fn point_specs(specs: &Specs, weights: &Weights, w: f64) -> Vec<Spec> {
+fn point_specs(specs: &Specs, weights: &Weights, w: f64) -> Vec<PointSpec> {
     let mag = |t: &Option<Tf>| t.as_ref().map(|t| t.freqresp(w).norm());
-    let mut out = vec![Spec::Stability { m: specs.m }];
-    out.extend(mag(&weights.sensitivity).map(|ws| Spec::Sensitivity { ws }));
-    out.extend(mag(&weights.input_disturbance).map(|wd| Spec::InputDisturbance { wd }));
-    out.extend(mag(&weights.control_effort).map(|wu| Spec::ControlEffort { wu }));
+    let mut out = vec![PointSpec::Stability { m: specs.m }];
+    out.extend(mag(&weights.sensitivity).map(|ws| PointSpec::Sensitivity { ws }));
+    out.extend(mag(&weights.input_disturbance).map(|wd| PointSpec::InputDisturbance { wd }));
+    out.extend(mag(&weights.control_effort).map(|wu| PointSpec::ControlEffort { wu }));
     out
 }
 
 /// The bounds of `specs` for `template`, failing on one that allows nothing at any phase.
-fn bounds_for(template: &Template, list: &[Spec], o: &Options) -> Result<Vec<Bound>, QftDesignError> {
+fn bounds_for(template: &Template, list: &[PointSpec], o: &Options) -> Result<Vec<Bound>, QftDesignError> {
     list.iter()
         .map(|&spec| {
             let b = Bound::new(spec, template, o.phase_step, o.gain_tol_db);
@@ -236,7 +236,7 @@ fn dense_violation(
     reserve: f64,
 ) -> Option<(f64, BoundKind, f64)> {
     let Some(tracking) = tracking.filter(|_| dense.stability_met && dense.unstable == 0) else {
-        return Some((dense.worst_m_frequency, BoundKind::Stability, crate::tf::db(dense.worst_m / specs.m)));
+        return Some((dense.worst_m_frequency, BoundKind::Stability, crate::lti::tf::db(dense.worst_m / specs.m)));
     };
     (0..tracking.frequencies.len())
         .map(|i| (tracking.frequencies[i], tracking.spread_db[i] - (1.0 - 0.5 * reserve) * tracking.allowed_db[i]))
@@ -253,7 +253,7 @@ pub const RESERVE_STEPS: [f64; 3] = [1.0, 0.5, 0.25];
 /// Designs `K` and `F` for `actuator` to meet `specs`: with `o.reserve`, and where no loop can be
 /// shaped with it, with the smaller reserves of [`RESERVE_STEPS`]; the error of the last attempt
 /// when none gives a design. The timings add up every attempt.
-pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
+pub fn design(actuator: &UncertaintyBox, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
     check_options(specs, o)?;
     if !o.structure.is_proper() {
         return Err(QftDesignError::ImproperStructure { structure: o.structure.name() });
@@ -276,15 +276,15 @@ pub fn design(actuator: &Actuator, specs: &Specs, o: &Options) -> Result<Outcome
 /// What every attempt of [`design`] shares, whatever its reserve: the plant grid, the dense grid,
 /// and the templates at the design and guard frequencies.
 struct Setup {
-    plants: Vec<PlantParams>,
-    nominal: PlantParams,
+    plants: Vec<Plant>,
+    nominal: Plant,
     dense: Vec<f64>,
     design_templates: Vec<Template>,
     guard_templates: Vec<Template>,
 }
 
 impl Setup {
-    fn new(actuator: &Actuator, specs: &Specs, o: &Options) -> Setup {
+    fn new(actuator: &UncertaintyBox, specs: &Specs, o: &Options) -> Setup {
         let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
         let nominal = actuator.nominal();
         let freqs = &specs.frequencies;
@@ -312,7 +312,7 @@ fn design_with_reserve(
     let clock = Instant::now();
     let mut bounds = Vec::new();
     for t in design_templates {
-        let mut list = vec![Spec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, t.w) }];
+        let mut list = vec![PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, t.w) }];
         list.extend(point_specs(specs, &o.weights, t.w));
         bounds.extend(bounds_for(t, &list, o)?);
     }
@@ -363,7 +363,7 @@ fn design_with_reserve(
         time.templates += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let list = match kind {
-            BoundKind::Tracking => vec![Spec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, w) }],
+            BoundKind::Tracking => vec![PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, w) }],
             _ => point_specs(specs, &o.weights, w),
         };
         bounds.extend(bounds_for(&t, &list, o)?);
@@ -447,10 +447,10 @@ fn verified(a: &Analysis, specs: &Specs, dense_w: f64, dense_excess: f64) -> Res
 /// The paper's own loop-shaping step: `structure` shaped once against the paper's bound set at
 /// the design frequencies alone, no dense check, no correction: the robust tracking bounds (with
 /// the whole allowed spread) and the U-contour (the M-circle stretched by the model's
-/// high-frequency spread, [`crate::bounds::u_contour`]) at every design frequency. With
+/// high-frequency spread, [`crate::qft::bounds::u_contour`]) at every design frequency. With
 /// [`Structure::PAPER`] this is what the paper optimised to `k = (0.004, 0.002, 4.9778e-5)`.
 pub fn shape_at_design_frequencies(
-    actuator: &Actuator,
+    actuator: &UncertaintyBox,
     specs: &Specs,
     structure: Structure,
     o: &Options,
@@ -458,10 +458,11 @@ pub fn shape_at_design_frequencies(
     check_options(specs, o)?;
     let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
     let nominal = actuator.nominal();
-    let u = crate::bounds::u_contour(specs.m, crate::templates::high_frequency_spread(actuator), o.phase_step);
+    let u =
+        crate::qft::bounds::u_contour(specs.m, crate::qft::templates::high_frequency_spread(actuator), o.phase_step);
     let mut bounds = Vec::new();
     for t in Template::at(&plants, &nominal, &specs.frequencies) {
-        bounds.extend(bounds_for(&t, &[Spec::Tracking { allowed_db: allowed_at(specs, t.w) }], o)?);
+        bounds.extend(bounds_for(&t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o)?);
         bounds.push(Bound { w: t.w, ..u.clone() });
     }
     let pair = o.pair.unwrap_or_else(|| default_pair(&specs.frequencies));
@@ -474,14 +475,14 @@ mod tests {
 
     #[test]
     fn the_phase_pair_is_taken_at_1_and_50_rad_s_for_the_paper() {
-        assert_eq!(default_pair(&crate::specs::PAPER_FREQUENCIES), (1.0, 50.0));
+        assert_eq!(default_pair(&crate::qft::specs::PAPER_FREQUENCIES), (1.0, 50.0));
         // Two distinct frequencies even when both targets are nearest the same one.
         assert_eq!(default_pair(&[0.01, 0.02]), (0.02, 0.01));
     }
 
     #[test]
     fn improper_structures_and_bad_options_are_refused_before_any_work() {
-        let (a, s) = (Actuator::paper(), Specs::paper());
+        let (a, s) = (UncertaintyBox::paper(), Specs::paper());
         let pid = Options { structure: Structure::Pid, ..Options::default() };
         assert!(matches!(design(&a, &s, &pid), Err(QftDesignError::ImproperStructure { .. })));
         for (o, field) in [

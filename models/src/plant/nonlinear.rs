@@ -43,7 +43,7 @@
 //!
 //! At `xsp = 0`, `v = 0`, `Pi = Po = Pm = (Ps + Pr)/2` the valve is closed, the two leakages of
 //! each chamber cancel, and the piston force `F0 = (Ai - Ao) Pm` is held by the spring at
-//! `x0 = F0/ke`: an equilibrium for `V = 0` ([`NonlinearParams::operating_point`]). Linearised
+//! `x0 = F0/ke`: an equilibrium for `V = 0` ([`NonlinearPlant::operating_point`]). Linearised
 //! there:
 //! - the flow gain is `dq/dxe = kv sqrt(Ps - Pm) = Cd w sqrt((Ps - Pr)/rho)` on both chambers
 //!   and on both sides of `xe = 0`; so `w = Ks / (Cd sqrt((Ps - Pr)/rho))` gives `Ks` exactly;
@@ -55,7 +55,7 @@
 //! `Kp` and `C` are targets from which `w`, `kl` and `V0` are derived on construction, and
 //! the other seven parameters are used as they are.
 //!
-//! ## The physical extras ([`NonlinearParams::from_linear`] defaults)
+//! ## The physical extras ([`NonlinearPlant::from_linear`] defaults)
 //!
 //! | field | value | unit | why |
 //! |---|---|---|---|
@@ -84,20 +84,20 @@
 //! - Pressures stay in `[p_min, p_max]`: the right-hand side uses the pressures clamped to that
 //!   range, a derivative pushing a pressure that is at a limit further outwards is set to zero,
 //!   and after every accepted integrator step the state is clamped (see
-//!   [`crate::ode::OdeSystem::project`]). At `p_min` this models cavitation (the chamber holds
+//!   [`crate::plant::ode::OdeSystem::project`]). At `p_min` this models cavitation (the chamber holds
 //!   vapour instead of going to negative absolute pressure, oil mass is not tracked); at
 //!   `p_max` a relief valve.
 //! - Volumes: the model is valid while both chambers keep at least 1% of `V0`; a piston that
-//!   leaves that stroke makes [`NonlinearActuator::step`] fail with
+//!   leaves that stroke makes [`NonlinearSimulator::step`] fail with
 //!   [`NonlinearError::OutOfStroke`] and keep its last valid state.
 //! - The spool has a first-order lag and no rate limit (the paper's valve model).
 
 use nalgebra::DMatrix;
 
-use crate::actuator::{Actuator, Param, PlantParams};
-use crate::error::NonlinearError;
-use crate::ode::{OdeSystem, Rk45, Rk45Options, Stats};
-use crate::ss::Ss;
+use crate::lti::ss::Ss;
+use crate::plant::NonlinearError;
+use crate::plant::ode::{OdeSystem, Rk45, Rk45Options, Stats};
+use crate::plant::{Param, Plant, UncertaintyBox};
 
 /// Positions in the state vector [`State`].
 pub mod state {
@@ -122,13 +122,13 @@ use state::{N, PI, PO, V, X, XSP};
 /// The state `[xsp, x, v, Pi, Po]` in SI units; index it with the constants of [`state`].
 pub type State = [f64; N];
 
-/// The nonlinear actuator's parameters: Table 1's ten as a [`PlantParams`] and the physical
+/// The nonlinear actuator's parameters: Table 1's ten as a [`Plant`] and the physical
 /// extras of the module docs' table. The fields are public; every consumer validates them
-/// ([`NonlinearParams::validate`]).
+/// ([`NonlinearPlant::validate`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NonlinearParams {
+pub struct NonlinearPlant {
     /// Table 1: `ke, d, ma, Ai, Ao, ksp, tau` used directly, `Ks, Kp, C` as linearisation targets.
-    pub plant: PlantParams,
+    pub plant: Plant,
     /// Supply pressure `Ps` (Pa, absolute).
     pub ps: f64,
     /// Return pressure `Pr` (Pa, absolute).
@@ -167,11 +167,11 @@ const VOLUME_FLOOR: f64 = 0.01;
 /// against rounding error.
 const FD_STEP: f64 = 6e-6;
 
-impl NonlinearParams {
+impl NonlinearPlant {
     /// The extras of the module docs' table around the Table-1 values `plant`.
-    pub fn from_linear(plant: &PlantParams) -> NonlinearParams {
+    pub fn from_linear(plant: &Plant) -> NonlinearPlant {
         let ps = 21e6;
-        NonlinearParams {
+        NonlinearPlant {
             plant: *plant,
             ps,
             pr: 1e5,
@@ -186,9 +186,9 @@ impl NonlinearParams {
         }
     }
 
-    /// [`NonlinearParams::from_linear`] of the paper's nominal plant.
-    pub fn paper() -> NonlinearParams {
-        NonlinearParams::from_linear(&Actuator::paper().nominal())
+    /// [`NonlinearPlant::from_linear`] of the paper's nominal plant.
+    pub fn paper() -> NonlinearPlant {
+        NonlinearPlant::from_linear(&UncertaintyBox::paper().nominal())
     }
 
     /// Orifice area gradient `w = Ks / (Cd sqrt((Ps - Pr)/rho))` (m): the valve's flow gain at
@@ -287,13 +287,13 @@ impl NonlinearParams {
         Ok(ds)
     }
 
-    /// The numerical linearisation (central differences) at [`NonlinearParams::operating_point`]
+    /// The numerical linearisation (central differences) at [`NonlinearPlant::operating_point`]
     /// of the smooth model: the dead band set to zero, the saturation inactive as `V = 0` lies
     /// inside it. States as in [`State`], input `V`, output `F = ke x`, `D = 0`. Its frequency
-    /// response is `G(s)` = [`PlantParams::tf`] of `self.plant`.
+    /// response is `G(s)` = [`Plant::tf`] of `self.plant`.
     pub fn linearize(&self) -> Result<Ss, NonlinearError> {
         self.validate()?;
-        let model = Model::new(NonlinearParams { xdb: 0.0, ..*self })?;
+        let model = Model::new(NonlinearPlant { xdb: 0.0, ..*self })?;
         let op = self.operating_point().state;
         let scales = self.state_scales();
         let f = |s: &State, u: f64| {
@@ -351,7 +351,7 @@ fn above(field: &str, value: f64, name: &str, other: f64) -> Result<(), Nonlinea
 /// Validated parameters with the derived coefficients the right-hand side needs.
 #[derive(Debug, Clone, PartialEq)]
 struct Model {
-    p: NonlinearParams,
+    p: NonlinearPlant,
     /// `Cd w sqrt(2/rho)`: orifice flow per metre of opening per square root of pascal.
     kv: f64,
     kl: f64,
@@ -361,7 +361,7 @@ struct Model {
 }
 
 impl Model {
-    fn new(p: NonlinearParams) -> Result<Model, NonlinearError> {
+    fn new(p: NonlinearPlant) -> Result<Model, NonlinearError> {
         p.validate()?;
         Ok(Model {
             kv: p.cd * p.orifice_gradient() * (2.0 / p.rho).sqrt(),
@@ -439,7 +439,7 @@ fn hold_at_limits(p: f64, rate: f64, lo: f64, hi: f64) -> f64 {
     if (p <= lo && rate < 0.0) || (p >= hi && rate > 0.0) { 0.0 } else { rate }
 }
 
-/// The model with its input held: what the integrator sees during one [`NonlinearActuator::step`].
+/// The model with its input held: what the integrator sees during one [`NonlinearSimulator::step`].
 struct Driven<'a> {
     model: &'a Model,
     voltage: f64,
@@ -465,10 +465,10 @@ impl OdeSystem for Driven<'_> {
 
 /// The nonlinear actuator as a simulation object: parameters, state, time and integrator.
 ///
-/// [`NonlinearActuator::step`] allocates nothing, and an actuator owns all it uses (no global
+/// [`NonlinearSimulator::step`] allocates nothing, and an actuator owns all it uses (no global
 /// state), so any number can run side by side; `clone` is a complete snapshot (an FMU state).
 #[derive(Debug, Clone)]
-pub struct NonlinearActuator {
+pub struct NonlinearSimulator {
     model: Model,
     state: State,
     time: f64,
@@ -476,23 +476,23 @@ pub struct NonlinearActuator {
     stats: Stats,
 }
 
-impl NonlinearActuator {
+impl NonlinearSimulator {
     /// The integrator's default relative tolerance; the absolute tolerance of each state is
-    /// `rtol` times its [`NonlinearParams::state_scales`].
+    /// `rtol` times its [`NonlinearPlant::state_scales`].
     pub const DEFAULT_RTOL: f64 = 1e-8;
 
-    /// An actuator at its operating point, integrating with [`NonlinearActuator::DEFAULT_RTOL`].
-    pub fn new(params: NonlinearParams) -> Result<NonlinearActuator, NonlinearError> {
-        NonlinearActuator::with_rtol(params, NonlinearActuator::DEFAULT_RTOL)
+    /// An actuator at its operating point, integrating with [`NonlinearSimulator::DEFAULT_RTOL`].
+    pub fn new(params: NonlinearPlant) -> Result<NonlinearSimulator, NonlinearError> {
+        NonlinearSimulator::with_rtol(params, NonlinearSimulator::DEFAULT_RTOL)
     }
 
     /// An actuator at its operating point, integrating with relative tolerance `rtol`.
-    pub fn with_rtol(params: NonlinearParams, rtol: f64) -> Result<NonlinearActuator, NonlinearError> {
+    pub fn with_rtol(params: NonlinearPlant, rtol: f64) -> Result<NonlinearSimulator, NonlinearError> {
         let model = Model::new(params)?;
         let atol = params.state_scales().map(|s| rtol * s).to_vec();
         let rk = Rk45::new(Rk45Options::new(rtol, atol))?;
         let state = params.operating_point().state;
-        Ok(NonlinearActuator { model, state, time: 0.0, rk, stats: Stats::default() })
+        Ok(NonlinearSimulator { model, state, time: 0.0, rk, stats: Stats::default() })
     }
 
     /// Advances by `dt` seconds with the voltage held at `voltage`, in as many error-controlled
@@ -523,7 +523,7 @@ impl NonlinearActuator {
         self.rk.next_step()
     }
 
-    /// Sets what [`NonlinearActuator::next_step`] returns, when restoring a saved state.
+    /// Sets what [`NonlinearSimulator::next_step`] returns, when restoring a saved state.
     pub fn set_next_step(&mut self, h: Option<f64>) {
         self.rk.set_next_step(h);
     }
@@ -558,7 +558,7 @@ impl NonlinearActuator {
         Ok(())
     }
 
-    pub fn params(&self) -> &NonlinearParams {
+    pub fn params(&self) -> &NonlinearPlant {
         &self.model.p
     }
 
@@ -626,12 +626,12 @@ impl NonlinearActuator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::actuator::grid;
-    use crate::tf::{db, logspace};
+    use crate::lti::tf::{db, logspace};
+    use crate::plant::grid;
 
     /// Worst gain [dB] and phase [deg] difference between `ss` and `G(s; plant)` on 200
     /// log-spaced frequencies over 0.01..100 rad/s.
-    fn worst_mismatch(ss: &Ss, plant: &PlantParams) -> (f64, f64) {
+    fn worst_mismatch(ss: &Ss, plant: &Plant) -> (f64, f64) {
         let g = plant.tf();
         logspace(0.01, 100.0, 200).into_iter().fold((0.0f64, 0.0f64), |(gain, phase), w| {
             let (a, b) = (ss.freqresp(w), g.freqresp(w));
@@ -648,7 +648,7 @@ mod tests {
 
     #[test]
     fn linearisation_at_the_operating_point_is_the_paper_transfer_function() {
-        let params = NonlinearParams::paper();
+        let params = NonlinearPlant::paper();
         let ss = params.linearize().unwrap();
         let (gain, phase) = worst_mismatch(&ss, &params.plant);
         // The acceptance bound, then the bound the exact derivation actually allows.
@@ -663,9 +663,9 @@ mod tests {
     #[test]
     fn linearisation_matches_g_across_the_uncertainty_box() {
         let vary = [Param::Ke, Param::Ks, Param::Kp, Param::C, Param::Ai, Param::Ao];
-        for plant in grid(&Actuator::paper(), &vary, 2).unwrap() {
+        for plant in grid(&UncertaintyBox::paper(), &vary, 2).unwrap() {
             // Includes Kp = 0, the box's lower corner, where G has a pole at the origin.
-            let params = NonlinearParams::from_linear(&plant);
+            let params = NonlinearPlant::from_linear(&plant);
             let ss = params.linearize().unwrap();
             let (gain, phase) = worst_mismatch(&ss, &plant);
             assert!(gain < 1e-5 && phase < 1e-4, "{plant:?}: worst {gain} dB, {phase} deg");
@@ -674,7 +674,7 @@ mod tests {
 
     #[test]
     fn the_operating_point_is_an_equilibrium() {
-        let params = NonlinearParams::paper();
+        let params = NonlinearPlant::paper();
         let op = params.operating_point();
         assert!((op.force - 0.00051 * 10.55e6).abs() < 1e-6, "F0 = {}", op.force);
         assert!((op.state[X] - op.force / 75e3).abs() < 1e-15);
@@ -684,14 +684,14 @@ mod tests {
             // Relative to a full-scale change per second.
             assert!(rates[i].abs() < 1e-12 * scales[i], "{}' = {}", state::NAMES[i], rates[i]);
         }
-        let actuator = NonlinearActuator::new(params).unwrap();
+        let actuator = NonlinearSimulator::new(params).unwrap();
         assert_eq!(actuator.state(), op.state);
         assert!((actuator.force() - op.force).abs() < 1e-9 && actuator.force_deviation().abs() < 1e-9);
     }
 
     #[test]
     fn derived_coefficients_reproduce_table_1() {
-        let p = NonlinearParams::paper();
+        let p = NonlinearPlant::paper();
         let w = p.orifice_gradient();
         assert!((w - 0.375 / (0.61 * (20.9e6f64 / 850.0).sqrt())).abs() < 1e-15 && (w - 3.92e-3).abs() < 1e-5);
         // The flow gain at Pi = Pm from the orifice law itself.
@@ -704,7 +704,7 @@ mod tests {
 
     /// Runs `actuator` for `n` steps of `dt` with `voltage(k)` and returns the force deviations
     /// after each step.
-    fn run(actuator: &mut NonlinearActuator, n: usize, dt: f64, voltage: impl Fn(usize) -> f64) -> Vec<f64> {
+    fn run(actuator: &mut NonlinearSimulator, n: usize, dt: f64, voltage: impl Fn(usize) -> f64) -> Vec<f64> {
         (0..n)
             .map(|k| {
                 actuator.step(voltage(k), dt).unwrap();
@@ -716,9 +716,9 @@ mod tests {
     #[test]
     fn a_small_step_follows_the_linear_step_response() {
         // The smooth model: a dead band of 2 um is 17% of the 12 um spool travel of 0.01 V.
-        let params = NonlinearParams { xdb: 0.0, ..NonlinearParams::paper() };
+        let params = NonlinearPlant { xdb: 0.0, ..NonlinearPlant::paper() };
         let (u, dt, n) = (0.01, 1e-3, 500);
-        let nonlinear = run(&mut NonlinearActuator::new(params).unwrap(), n, dt, |_| u);
+        let nonlinear = run(&mut NonlinearSimulator::new(params).unwrap(), n, dt, |_| u);
         let (_, linear) = params.plant.ss().step(n as f64 * dt, dt).unwrap();
         // linear[k] is at t = k dt; nonlinear[k] at t = (k + 1) dt.
         let final_deviation = u * linear[n];
@@ -731,17 +731,17 @@ mod tests {
     fn an_input_inside_the_dead_band_moves_nothing() {
         // 1 mV gives 1.2 um of spool travel, inside the 2 um dead band: the valve stays shut and
         // the operating point stays an equilibrium. The smooth model does move.
-        let dead = run(&mut NonlinearActuator::new(NonlinearParams::paper()).unwrap(), 200, 1e-3, |_| 1e-3);
+        let dead = run(&mut NonlinearSimulator::new(NonlinearPlant::paper()).unwrap(), 200, 1e-3, |_| 1e-3);
         assert!(dead.iter().all(|f| f.abs() < 1e-6), "moved by {:?}", dead.last());
-        let smooth = NonlinearParams { xdb: 0.0, ..NonlinearParams::paper() };
-        let live = run(&mut NonlinearActuator::new(smooth).unwrap(), 200, 1e-3, |_| 1e-3);
+        let smooth = NonlinearPlant { xdb: 0.0, ..NonlinearPlant::paper() };
+        let live = run(&mut NonlinearSimulator::new(smooth).unwrap(), 200, 1e-3, |_| 1e-3);
         assert!(live[199] > 1.0, "{}", live[199]);
     }
 
     /// Runs at a constant voltage for `n` ms and returns the actuator and the lowest and highest
     /// pressure seen after any step.
-    fn hold(voltage: f64, n: usize) -> (NonlinearActuator, Vec<State>) {
-        let mut a = NonlinearActuator::new(NonlinearParams::paper()).unwrap();
+    fn hold(voltage: f64, n: usize) -> (NonlinearSimulator, Vec<State>) {
+        let mut a = NonlinearSimulator::new(NonlinearPlant::paper()).unwrap();
         let states = (0..n)
             .map(|_| {
                 a.step(voltage, 1e-3).unwrap();
@@ -758,7 +758,7 @@ mod tests {
 
     #[test]
     fn full_voltage_drives_the_pressures_to_supply_and_return_within_limits() {
-        let p = NonlinearParams::paper();
+        let p = NonlinearPlant::paper();
         let (ai, ao) = (p.plant.get(Param::Ai), p.plant.get(Param::Ao));
         for (voltage, force) in [(10.0, ai * p.ps - ao * p.pr), (-10.0, ai * p.pr - ao * p.ps)] {
             let (a, states) = hold(voltage, 1000);
@@ -784,8 +784,8 @@ mod tests {
     fn pressure_limits_hold_when_the_piston_is_thrown_against_a_closed_valve() {
         // 30 m/s with the valve shut: 9 kJ of kinetic energy, far more than the chambers can
         // store between their limits, so chamber i cavitates and chamber o reaches relief.
-        let p = NonlinearParams::paper();
-        let mut a = NonlinearActuator::new(p).unwrap();
+        let p = NonlinearPlant::paper();
+        let mut a = NonlinearSimulator::new(p).unwrap();
         let mut start = p.operating_point().state;
         start[V] = 30.0;
         a.set_state(start).unwrap();
@@ -808,7 +808,7 @@ mod tests {
 
     /// The state after 0.5 s of [`sine`] in steps of `dt_ms` milliseconds.
     fn after_sine(rtol: f64, dt_ms: usize) -> (State, Stats) {
-        let mut a = NonlinearActuator::with_rtol(NonlinearParams::paper(), rtol).unwrap();
+        let mut a = NonlinearSimulator::with_rtol(NonlinearPlant::paper(), rtol).unwrap();
         for k in 0..500 / dt_ms {
             let held = sine(0.01 * ((k * dt_ms) / 10) as f64);
             a.step(held, dt_ms as f64 * 1e-3).unwrap();
@@ -818,7 +818,7 @@ mod tests {
 
     /// Largest difference of two states relative to the state scales.
     fn scaled_difference(a: &State, b: &State) -> f64 {
-        let scales = NonlinearParams::paper().state_scales();
+        let scales = NonlinearPlant::paper().state_scales();
         (0..N).map(|i| (a[i] - b[i]).abs() / scales[i]).fold(0.0, f64::max)
     }
 
@@ -835,8 +835,8 @@ mod tests {
 
     #[test]
     fn the_result_does_not_depend_on_the_communication_step() {
-        let (fine, fine_stats) = after_sine(NonlinearActuator::DEFAULT_RTOL, 1);
-        let (coarse, coarse_stats) = after_sine(NonlinearActuator::DEFAULT_RTOL, 10);
+        let (fine, fine_stats) = after_sine(NonlinearSimulator::DEFAULT_RTOL, 1);
+        let (coarse, coarse_stats) = after_sine(NonlinearSimulator::DEFAULT_RTOL, 10);
         let diff = scaled_difference(&fine, &coarse);
         assert!(diff < 1e-6, "1 ms vs 10 ms: {diff}");
         // 1 ms steps cost about one integrator step each once the step size is known.
@@ -857,9 +857,9 @@ mod tests {
     #[test]
     fn a_piston_leaving_the_stroke_is_an_error_and_keeps_the_last_state() {
         // A soft environment lets full voltage push the piston until chamber o is empty.
-        let mut plant = Actuator::paper().nominal();
+        let mut plant = UncertaintyBox::paper().nominal();
         plant.set(Param::Ke, 100.0);
-        let mut a = NonlinearActuator::new(NonlinearParams::from_linear(&plant)).unwrap();
+        let mut a = NonlinearSimulator::new(NonlinearPlant::from_linear(&plant)).unwrap();
         let err = (0..5000).find_map(|_| a.step(10.0, 1e-3).err()).expect("the piston must leave the stroke");
         match err {
             NonlinearError::OutOfStroke { x, x_max, .. } => assert!(x > x_max && a.position() <= x_max),
@@ -869,7 +869,7 @@ mod tests {
 
     #[test]
     fn bad_inputs_to_step_are_rejected_and_change_nothing() {
-        let mut a = NonlinearActuator::new(NonlinearParams::paper()).unwrap();
+        let mut a = NonlinearSimulator::new(NonlinearPlant::paper()).unwrap();
         let before = a.state();
         let err = a.step(f64::NAN, 1e-3).unwrap_err();
         assert!(matches!(err, NonlinearError::NotFinite { ref field, .. } if field == "V"), "{err}");
@@ -885,7 +885,7 @@ mod tests {
 
     #[test]
     fn invalid_parameters_are_rejected_naming_the_field() {
-        let paper = NonlinearParams::paper();
+        let paper = NonlinearPlant::paper();
         let with = |param: Param, value: f64| {
             let mut p = paper;
             p.plant.set(param, value);
@@ -896,18 +896,18 @@ mod tests {
             (with(Param::Tau, -0.01), "tau", "greater than 0"),
             (with(Param::Kp, -1e-12), "Kp", "at least 0"),
             (with(Param::Ke, f64::NAN), "ke", "finite"),
-            (NonlinearParams { ps: 1e5, ..paper }, "Ps", "greater than Pr"),
-            (NonlinearParams { beta: 0.0, ..paper }, "beta", "greater than 0"),
-            (NonlinearParams { rho: f64::INFINITY, ..paper }, "rho", "finite"),
-            (NonlinearParams { p_min: 2e5, ..paper }, "Pr", "greater than p_min"),
-            (NonlinearParams { p_max: 20e6, ..paper }, "p_max", "greater than Ps"),
-            (NonlinearParams { xdb: -1e-6, ..paper }, "xdb", "at least 0"),
-            (NonlinearParams { dp_lam: 2e7, ..paper }, "dp_lam", "below (Ps - Pr)/2"),
+            (NonlinearPlant { ps: 1e5, ..paper }, "Ps", "greater than Pr"),
+            (NonlinearPlant { beta: 0.0, ..paper }, "beta", "greater than 0"),
+            (NonlinearPlant { rho: f64::INFINITY, ..paper }, "rho", "finite"),
+            (NonlinearPlant { p_min: 2e5, ..paper }, "Pr", "greater than p_min"),
+            (NonlinearPlant { p_max: 20e6, ..paper }, "p_max", "greater than Ps"),
+            (NonlinearPlant { xdb: -1e-6, ..paper }, "xdb", "at least 0"),
+            (NonlinearPlant { dp_lam: 2e7, ..paper }, "dp_lam", "below (Ps - Pr)/2"),
         ];
         for (params, field, fix) in cases {
             let message = params.validate().unwrap_err().to_string();
             assert!(message.contains(&format!("`{field}`")) && message.contains(fix), "{field}: {message}");
-            assert_eq!(NonlinearActuator::new(params).unwrap_err().to_string(), message);
+            assert_eq!(NonlinearSimulator::new(params).unwrap_err().to_string(), message);
             assert!(params.linearize().is_err());
         }
         assert_eq!(paper.validate(), Ok(()));

@@ -1,14 +1,14 @@
 //! QFT templates: the plant set at one frequency on the Nichols chart (phase in degrees, gain
 //! in dB), with its convex hull and a non-convex boundary.
 //!
-//! A template comes from any list of plants: the Cartesian grid of [`crate::actuator::grid`]
+//! A template comes from any list of plants: the Cartesian grid of [`crate::plant::grid`]
 //! (any density; 3 points per parameter is the paper's 3^10 set), the vertices of the
-//! uncertainty box ([`vertex_plants`]) or points along its edges ([`edge_plants`]).
+//! uncertainty box ([`crate::plant::vertices`]) or points along its edges ([`crate::plant::edges`]).
 //!
 //! ## Which outline the bounds use
 //! The paper bounded its templates by their convex hull, which is conservative where a
 //! template is not convex. Ours use the non-convex boundary instead: the bound computation only
-//! needs the points on the outline of the template, because every spec of [`crate::bounds`] is
+//! needs the points on the outline of the template, because every spec of [`crate::qft::bounds`] is
 //! either the spread of `log |T|` (a harmonic function of `L` away from `L = 0` and `L = -1`, so
 //! its extremes over a region lie on the region's boundary) or a disc that the template must
 //! not enter. [`Template::outline`] is that point set: the highest and lowest point of each of
@@ -21,8 +21,7 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::actuator::{Actuator, Param, PlantParams, grid};
-use crate::analysis;
+use crate::plant::{Plant, UncertaintyBox, vertices};
 
 /// A point on the Nichols chart, `(phase deg, gain dB)`.
 pub type Point = (f64, f64);
@@ -54,10 +53,15 @@ pub struct Template {
 
 impl Template {
     /// The template of `plants` at `w` rad/s around the nominal plant `nominal`.
-    pub fn new(plants: &[PlantParams], nominal: &PlantParams, w: f64) -> Template {
-        let (g0, p0) = nominal.nichols(w);
-        let points: Vec<(f64, f64)> =
-            analysis::template(plants, w).into_iter().map(|(phase, gain)| (p0 + wrap180(phase - p0), gain)).collect();
+    pub fn new(plants: &[Plant], nominal: &Plant, w: f64) -> Template {
+        let (p0, g0) = nominal.nichols(w);
+        let points: Vec<Point> = plants
+            .iter()
+            .map(|p| {
+                let (phase, gain) = p.nichols(w);
+                (p0 + wrap180(phase - p0), gain)
+            })
+            .collect();
         let hull = convex_hull(&points);
         let boundary = phase_envelope(&points);
         let mut outline = boundary.clone();
@@ -69,7 +73,7 @@ impl Template {
     }
 
     /// Templates at each frequency, computed in parallel.
-    pub fn at(plants: &[PlantParams], nominal: &PlantParams, freqs: &[f64]) -> Vec<Template> {
+    pub fn at(plants: &[Plant], nominal: &Plant, freqs: &[f64]) -> Vec<Template> {
         freqs.par_iter().map(|&w| Template::new(plants, nominal, w)).collect()
     }
 
@@ -100,32 +104,6 @@ impl Template {
 pub fn wrap180(x: f64) -> f64 {
     let y = x.rem_euclid(360.0);
     if y > 180.0 { y - 360.0 } else { y }
-}
-
-/// The `2^10` vertices of the uncertainty box (every parameter at its min or max).
-pub fn vertex_plants(actuator: &Actuator) -> Vec<PlantParams> {
-    grid(actuator, &Param::ALL, 2).expect("2 points per parameter is a valid grid")
-}
-
-/// Points on the edges of the uncertainty box: along each edge (one parameter over `points`
-/// values from min to max, every other parameter at a vertex), the vertices included once.
-pub fn edge_plants(actuator: &Actuator, points: usize) -> Vec<PlantParams> {
-    let vertices = vertex_plants(actuator);
-    let mut plants = vertices.clone();
-    for p in Param::ALL {
-        let r = actuator.range(p);
-        let inner = (1..points.saturating_sub(1)).map(|i| r.min + (r.max - r.min) * i as f64 / (points - 1) as f64);
-        let inner: Vec<f64> = inner.collect();
-        // One edge per vertex with p at its min: the others' corners fix the edge.
-        for v in vertices.iter().filter(|v| v.get(p) == r.min && r.max > r.min) {
-            plants.extend(inner.iter().map(|&x| {
-                let mut q = *v;
-                q.set(p, x);
-                q
-            }));
-        }
-    }
-    plants
 }
 
 /// The convex hull by Andrew's monotone chain, counter-clockwise. Points strictly inside the
@@ -247,22 +225,22 @@ fn gain_envelope(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 /// uncertainty box, in dB: as `w -> inf`, `G(jw) -> that / w^4` for every plant, so the
 /// template shrinks to a vertical segment of this length (the paper's `V_inf`).
 /// Returns `(min, max)` of the gain in dB relative to the nominal plant's.
-pub fn high_frequency_spread(actuator: &Actuator) -> (f64, f64) {
-    let hf = |p: &PlantParams| {
+pub fn high_frequency_spread(actuator: &UncertaintyBox) -> (f64, f64) {
+    let hf = |p: &Plant| {
         let g = p.tf();
         // With den = tau C ma s^4 + ..., num/den * s^4 -> num / (leading coefficient of den).
         g.num.leading() / g.den.leading()
     };
     let nominal = hf(&actuator.nominal());
     // Each factor is monotone in its parameter, so the extremes are at vertices of the box.
-    vertex_plants(actuator)
+    vertices(actuator)
         .iter()
-        .map(|p| crate::tf::db(hf(p) / nominal))
+        .map(|p| crate::lti::tf::db(hf(p) / nominal))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
 }
 
 /// `V_inf` in dB: [`high_frequency_spread`]'s max minus min.
-pub fn v_inf_db(actuator: &Actuator) -> f64 {
+pub fn v_inf_db(actuator: &UncertaintyBox) -> f64 {
     let (lo, hi) = high_frequency_spread(actuator);
     hi - lo
 }
@@ -275,9 +253,10 @@ pub fn from_nichols(phase_deg: f64, gain_db: f64) -> Complex64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plant::{Param, edges, grid};
 
     fn paper_template(w: f64) -> Template {
-        let a = Actuator::paper();
+        let a = UncertaintyBox::paper();
         Template::new(&grid(&a, &Param::ALL, 3).unwrap(), &a.nominal(), w)
     }
 
@@ -318,7 +297,7 @@ mod tests {
             for (shift_phase, shift_gain) in [(-30.0, -60.0), (60.0, -75.0), (-80.0, -50.0), (20.0, 0.0)] {
                 let t_db = |&(p, g): &(f64, f64)| {
                     let l = from_nichols(p + shift_phase, g + shift_gain);
-                    crate::tf::db((l / (l + 1.0)).norm())
+                    crate::lti::tf::db((l / (l + 1.0)).norm())
                 };
                 let range = |pts: &[(f64, f64)]| {
                     pts.iter().map(t_db).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)))
@@ -331,13 +310,13 @@ mod tests {
 
     #[test]
     fn vertex_and_edge_sampling() {
-        let a = Actuator::paper();
-        assert_eq!(vertex_plants(&a).len(), 1024);
+        let a = UncertaintyBox::paper();
+        assert_eq!(vertices(&a).len(), 1024);
         // 10 parameters x 512 edges x 3 inner points, plus the 1024 vertices.
-        assert_eq!(edge_plants(&a, 5).len(), 1024 + 10 * 512 * 3);
+        assert_eq!(edges(&a, 5).len(), 1024 + 10 * 512 * 3);
         // The vertices already give the template's gain extremes at 5 rad/s (G is monotone in
         // most parameters there).
-        let t = Template::new(&vertex_plants(&a), &a.nominal(), 5.0);
+        let t = Template::new(&vertices(&a), &a.nominal(), 5.0);
         let ((_, _), (gmin, gmax)) = t.extents();
         assert!((gmin - 61.37).abs() < 0.01 && (gmax - 76.09).abs() < 0.01, "{gmin} {gmax}");
     }
@@ -348,7 +327,7 @@ mod tests {
         let want = 20.0
             * ((1.3f64 / 1.1) * 2.0 * 2.0 * ((2.13 + 1.60) / (1.93 + 1.44)) * (0.04 / 0.03) * 3.0 * (20.1 / 19.9))
                 .log10();
-        assert!((v_inf_db(&Actuator::paper()) - want).abs() < 1e-9);
+        assert!((v_inf_db(&UncertaintyBox::paper()) - want).abs() < 1e-9);
         // The template at 1000 rad/s is already nearly that tall.
         let t = paper_template(1000.0);
         let ((_, _), (gmin, gmax)) = t.extents();

@@ -5,7 +5,7 @@
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-use crate::error::LtiError;
+use crate::lti::LtiError;
 
 /// A real polynomial; `coeffs[0]` multiplies the highest power of `s`.
 ///

@@ -22,9 +22,9 @@ use std::path::Path;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::error::DesignError;
-use crate::specs::Specs;
-use crate::tf::{Tf, TfData};
+use crate::lti::tf::{Tf, TfData};
+use crate::qft::DesignError;
+use crate::qft::specs::Specs;
 
 /// Controller, prefilter and the specs they were designed for.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,7 +64,7 @@ impl Design {
     /// `F(s) = (1 + s/16.25)(1 + s/z)(1 + s/conj z) / ((1 + s/104.36)(1 + s/p)(1 + s/conj p))`,
     /// `z = 20.08 + 145.74j`, `p = 4.52 + 2.09j`, with the paper's specs.
     pub fn paper() -> Design {
-        let poly = |c: &[f64]| crate::poly::Poly::new(c.to_vec());
+        let poly = |c: &[f64]| crate::lti::poly::Poly::new(c.to_vec());
         let controller = Tf {
             num: poly(&[4.9778e-5, 0.002, 0.004]).mul(&poly(&[0.0623, 1.0])),
             den: poly(&[1.0, 0.0]).mul(&poly(&[1.0 / 130.0, 1.0])).mul(&poly(&[0.1295, 1.0])),
@@ -120,9 +120,9 @@ impl Design {
 }
 
 /// `(1 + s/z)(1 + s/conj z) = 1 + 2 Re(z)/|z|^2 s + s^2/|z|^2`, descending.
-fn unit_dc_pair(z: Complex64) -> crate::poly::Poly {
+fn unit_dc_pair(z: Complex64) -> crate::lti::poly::Poly {
     let r2 = z.norm_sqr();
-    crate::poly::Poly::new(vec![1.0 / r2, 2.0 * z.re / r2, 1.0])
+    crate::lti::poly::Poly::new(vec![1.0 / r2, 2.0 * z.re / r2, 1.0])
 }
 
 /// The transfer function at JSON path `field`: neither array empty, neither polynomial zero (a
@@ -160,7 +160,7 @@ fn object<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result
 fn json_error(text: &str, e: &serde_json::Error) -> DesignError {
     let field = json_path_at(text, e.line(), e.column());
     // serde_json quotes keys decoded: an escaped newline in an unknown key would break the line.
-    let message = crate::error::one_line(&e.to_string());
+    let message = crate::files::one_line(&e.to_string());
     match e.classify() {
         serde_json::error::Category::Data => DesignError::Format { field, message },
         _ => DesignError::Syntax { field, message },
@@ -215,7 +215,7 @@ fn json_path_at(text: &str, line: usize, column: usize) -> String {
                     if raw.chars().rev().take_while(|&c| c == '\\').count() % 2 == 1 {
                         raw.pop();
                     }
-                    *key = Some(crate::error::one_line(&raw));
+                    *key = Some(crate::files::one_line(&raw));
                     *expect_key = false;
                 }
             }
@@ -281,7 +281,7 @@ fn check_specs(specs: &Specs) -> Result<(), DesignError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::error::LtiError;
+    use crate::lti::LtiError;
 
     #[test]
     fn paper_controller_has_the_published_coefficients() {

@@ -24,9 +24,9 @@
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 use num_complex::Complex64;
 
-use crate::error::QftDesignError;
-use crate::poly::Poly;
-use crate::tf::{Tf, db};
+use crate::lti::poly::Poly;
+use crate::lti::tf::{Tf, db};
+use crate::qft::QftDesignError;
 
 /// The allowed band of `|F|` (dB) at one frequency.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -167,7 +167,7 @@ pub fn fit(design: &[Band], dense: &[Band], order: usize, max_order: usize) -> R
     for n in order..=max_order {
         // Positivity on x from (w_min/100/ws)^2 to (100 w_max/ws)^2, 8 points a decade of w.
         let mut positive_x: Vec<f64> =
-            crate::tf::logspace(w_min / 100.0, 100.0 * w_max, 8 * (w_max / w_min * 1e4).log10().ceil() as usize)
+            crate::lti::tf::logspace(w_min / 100.0, 100.0 * w_max, 8 * (w_max / w_min * 1e4).log10().ceil() as usize)
                 .iter()
                 .map(|w| (w / ws).powi(2))
                 .collect();
@@ -224,8 +224,8 @@ mod tests {
     fn fit_reproduces_the_papers_prefilter_within_its_band() {
         // Bands of +-0.5 dB around the paper's F at the design frequencies: an order-3 fit must
         // land in every band, be stable and minimum phase, and have unit DC gain.
-        let paper = crate::design::Design::paper().prefilter;
-        let bands: Vec<Band> = crate::specs::PAPER_FREQUENCIES
+        let paper = crate::qft::design::Design::paper().prefilter;
+        let bands: Vec<Band> = crate::qft::specs::PAPER_FREQUENCIES
             .iter()
             .map(|&w| {
                 let g = paper.mag_db(w);

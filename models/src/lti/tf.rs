@@ -4,9 +4,9 @@
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::error::LtiError;
-use crate::poly::Poly;
-use crate::ss::Ss;
+use crate::lti::LtiError;
+use crate::lti::poly::Poly;
+use crate::lti::ss::Ss;
 
 /// A SISO transfer function with real coefficients in descending powers of `s`.
 #[derive(Debug, Clone, PartialEq)]

@@ -18,7 +18,7 @@
 //! an error, and a right-hand side that returns NaN shrinks the step until it is one.
 //!
 //! ```
-//! use models::ode::{OdeSystem, Rk45, Rk45Options};
+//! use models::plant::ode::{OdeSystem, Rk45, Rk45Options};
 //! struct Decay;
 //! impl OdeSystem for Decay {
 //!     fn dim(&self) -> usize { 1 }
@@ -30,7 +30,7 @@
 //! assert!((x[0] - (-2.0f64).exp()).abs() < 1e-9);
 //! ```
 
-use crate::error::NonlinearError;
+use crate::plant::NonlinearError;
 
 /// A system of ordinary differential equations `x' = f(t, x)`.
 pub trait OdeSystem {

@@ -1,0 +1,110 @@
+//! The errors of the QFT wing: reading a design file, and the design engine. Each variant names
+//! the thing that went wrong and carries the values that did.
+
+use thiserror::Error;
+
+use super::bounds::BoundKind;
+use crate::lti::LtiError;
+
+/// Errors reading a design (the JSON file holding controller, prefilter and specs).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DesignError {
+    /// The file could not be read from disk.
+    #[error("cannot read design file {path}: {message}")]
+    Io { path: String, message: String },
+    /// The text is not valid JSON (or a number in it overflows); `message` gives the line and
+    /// column, `field` the JSON path the parser had reached (empty at the top level).
+    #[error("design file is not valid JSON{}: {message}", at(.field))]
+    Syntax { field: String, message: String },
+    /// A key is unknown, missing or duplicated, or a value has the wrong type; `field` is the JSON
+    /// path of the value or object at fault (empty for the top level), `message` says what and
+    /// where (line and column).
+    #[error("design file{}: {message}", at(.field))]
+    Format { field: String, message: String },
+    /// An array that must hold values is empty (`expected` says what each value is).
+    #[error("design file: `{field}` is empty; give at least one {expected}")]
+    Empty { field: String, expected: String },
+    /// A polynomial of a transfer function is zero: its `len` coefficients are all 0.
+    #[error("design file: `{field}` is the zero polynomial ({len} coefficient(s), all 0); give a non-zero coefficient")]
+    ZeroPolynomial { field: String, len: usize },
+    /// A transfer function of the design is unusable.
+    #[error("design file: {0}")]
+    Lti(#[from] LtiError),
+    /// A spec value is out of its allowed range.
+    #[error("design file: `{field}` is {value}; it must be {allowed}")]
+    BadSpec { field: String, value: f64, allowed: String },
+}
+
+/// ` at `field`` for a non-empty JSON path, for [`DesignError`]'s messages.
+fn at(field: &str) -> String {
+    if field.is_empty() { String::new() } else { format!(" at `{field}`") }
+}
+
+/// Errors of the QFT design engine ([`super::engine`]): a spec no controller of the structure can
+/// meet, a correction that does not converge, a prefilter that cannot fit the band, or a bad
+/// option. Each names the frequency and the bound involved.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum QftDesignError {
+    /// An option of the engine is out of range.
+    #[error("design option `{field}` is {value}; it must be {allowed}")]
+    BadOption { field: String, value: f64, allowed: String },
+    /// No gain of the nominal loop, at any phase, meets a bound: the spec asks for less than
+    /// the plant set can give at that frequency.
+    #[error(
+        "at {frequency} rad/s no nominal loop meets the {bound} bound at any phase: the spec is \
+         tighter than the plant uncertainty allows there; widen it"
+    )]
+    EmptyBound { frequency: f64, bound: BoundKind },
+    /// No phase pair of the controller structure meets every bound; `frequency` and `bound` name
+    /// the bound that rules out the most pairs (`pairs` of them).
+    #[error(
+        "no {structure} controller meets every bound: the {bound} bound at {frequency} rad/s rules \
+         out {pairs} phase pairs; loosen that spec or choose a richer structure"
+    )]
+    StructureInfeasible { structure: String, frequency: f64, bound: BoundKind, pairs: usize },
+    /// Every controller meeting the bounds leaves the nominal closed loop unstable: to meet them
+    /// the loop passes above the `bound` at `frequency` rad/s near -180 degrees, around `-1`.
+    #[error(
+        "every {structure} controller that meets the bounds makes the nominal closed loop unstable: it \
+         passes above the {bound} bound at {frequency} rad/s, encircling -1; loosen that spec"
+    )]
+    NominallyUnstable { structure: String, frequency: f64, bound: BoundKind },
+    /// The dense-frequency correction still finds a violation after its last iteration.
+    #[error(
+        "the {bound} bound is still violated at {frequency} rad/s by {excess_db} dB after {iterations} \
+         corrections; the spec is too tight for the structure"
+    )]
+    NotConverged { iterations: usize, frequency: f64, bound: BoundKind, excess_db: f64 },
+    /// No stable minimum-phase prefilter of the order (or of any order up to the limit tried)
+    /// keeps every plant's `|F T|` in `[|Bl|, |Bu|]`; `frequency` is where the band is narrowest.
+    #[error(
+        "no prefilter of order up to {order} keeps |F T| between |Bl| and |Bu|: at {frequency} rad/s \
+         |F| must lie in [{lower_db} dB, {upper_db} dB]"
+    )]
+    PrefilterInfeasible { order: usize, frequency: f64, lower_db: f64, upper_db: f64 },
+    /// The structure gives an improper controller (PID: its gain grows without bound), which no
+    /// FMU, simulation or design file can carry.
+    #[error(
+        "a {structure} controller is improper (its gain grows without bound at high frequency): it cannot be \
+         realised, simulated or written as a design; choose the PDD2 structure"
+    )]
+    ImproperStructure { structure: String },
+    /// The final robust analysis of the design found a spec not met (the engine writes nothing).
+    #[error("the design fails the final check: {bound} at {frequency} rad/s is {value}, limit {limit}")]
+    Verification { frequency: f64, bound: BoundKind, value: f64, limit: f64 },
+}
+
+impl QftDesignError {
+    /// True for the failures of loop shaping (no structure meets the bounds, every candidate is
+    /// nominally unstable, the correction does not converge, a tracking bound is empty): the ones
+    /// a smaller prefilter reserve may cure.
+    pub fn is_shaping_failure(&self) -> bool {
+        match self {
+            QftDesignError::StructureInfeasible { .. }
+            | QftDesignError::NominallyUnstable { .. }
+            | QftDesignError::NotConverged { .. } => true,
+            QftDesignError::EmptyBound { bound, .. } => *bound == BoundKind::Tracking,
+            _ => false,
+        }
+    }
+}
