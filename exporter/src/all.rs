@@ -17,6 +17,7 @@ use models::qft::engine::{Options, design};
 use crate::fmu::{ExportError, export_fmus, write_atomic, write_error};
 use crate::inputs::ExportArgs;
 use crate::report::{ReportData, report_html};
+use models::fmu::FMUS;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -104,19 +105,14 @@ fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, ExportError> {
     Ok(true)
 }
 
-/// Everything `qft all` writes, so a run replaces exactly what an earlier run left.
-const OUTPUTS: [&str; 10] = [
-    "design.json",
-    "ActuatorLinear.fmu",
-    "ActuatorNonlinear.fmu",
-    "QftController.fmu",
-    "ForceReference.fmu",
-    "ClosedLoop.ssp",
-    "ClosedLoopNonlinear.ssp",
-    "HydraulicQft",
-    "report.html",
-    "index.md",
-];
+/// Everything `qft all` writes, so a run replaces exactly what an earlier run left: the design,
+/// every FMU of the registry, the SSP systems, the Modelica package, the report and `index.md`.
+fn outputs() -> Vec<String> {
+    let fmus = FMUS.iter().map(|e| format!("{}.fmu", e.identifier));
+    let ssps = [crate::ssp::Plant::Linear, crate::ssp::Plant::Nonlinear].map(|p| p.file_name().to_string());
+    let rest = ["HydraulicQft", "report.html", "index.md"].map(String::from);
+    std::iter::once("design.json".to_string()).chain(fmus).chain(ssps).chain(rest).collect()
+}
 
 /// Moves the new files from `staging` into `out`. The previous run's outputs are first set aside
 /// (so a failed run does not leave an earlier design beside its report) and put back if a move
@@ -124,7 +120,7 @@ const OUTPUTS: [&str; 10] = [
 fn publish(staging: &Path, out: &Path) -> Result<(), ExportError> {
     let old = out.join(format!(".qft-old-{}", std::process::id()));
     std::fs::create_dir_all(&old).map_err(write_error(&old))?;
-    let set_aside: Vec<&str> = OUTPUTS.iter().copied().filter(|name| out.join(name).exists()).collect();
+    let set_aside: Vec<String> = outputs().into_iter().filter(|name| out.join(name).exists()).collect();
     for name in &set_aside {
         std::fs::rename(out.join(name), old.join(name)).map_err(write_error(&out.join(name)))?;
     }
@@ -144,15 +140,15 @@ fn publish(staging: &Path, out: &Path) -> Result<(), ExportError> {
     moved
 }
 
+/// `index.md`: what each file is (the FMUs' lines from the registry) and how to run it.
 fn index_md() -> String {
+    let fmus: String = FMUS.iter().map(|e| format!("| `{}.fmu` | {} |\n", e.identifier, e.summary)).collect();
     "# hydraulic-qft output\n\n\
      | file | what it is |\n|---|---|\n\
-     | `design.json` | controller K(s) and prefilter F(s) (descending powers of s) and the specs they meet |\n\
-     | `ActuatorLinear.fmu` | FMI 2.0 co-simulation FMU of the linearised actuator G(s): input `V` [V], output `F` [N] |\n\
-     | `ActuatorNonlinear.fmu` | the nonlinear actuator (valve, orifices, chambers, mechanics): `V` -> `F` (deviation from the operating point) |\n\
-     | `QftController.fmu` | u = sat(K (F r - y)): inputs `r`, `y` [N], output `u` [V] |\n\
-     | `ForceReference.fmu` | reference force source (step, ramp, sine, multi-step): output `r` [N] |\n\
-     | `ClosedLoop.ssp` | SSP 1.0 system: reference -> controller -> linear plant, F fed back |\n\
+     | `design.json` | controller K(s) and prefilter F(s) (descending powers of s) and the specs they meet |\n"
+        .to_string()
+        + &fmus
+        + "| `ClosedLoop.ssp` | SSP 1.0 system: reference -> controller -> linear plant, F fed back |\n\
      | `ClosedLoopNonlinear.ssp` | the same with the nonlinear plant |\n\
      | `HydraulicQft/` | self-contained Modelica package with the models and `ClosedLoop` examples |\n\
      | `report.html` | the design report: Nichols chart, bounds, closed-loop plots, spec margins, the paper reproduced |\n\n\
@@ -169,5 +165,4 @@ fn index_md() -> String {
      #   loadFile(\"HydraulicQft/package.mo\"); simulate(HydraulicQft.Examples.ClosedLoop);\n\
      omc run.mos\n\
      ```\n"
-        .to_string()
 }

@@ -6,7 +6,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
-use models::fmi2::info::ModelInfo;
+use models::fmu::{Binary, Entry, FMUS, Sources};
 use models::plant::UncertaintyBox;
 use models::qft::design::Design;
 use zip::write::SimpleFileOptions;
@@ -60,32 +60,28 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Writes `ActuatorLinear.fmu`, `ActuatorNonlinear.fmu`, `QftController.fmu` and
-/// `ForceReference.fmu` (the reference source of the closed-loop systems) into `out`.
+/// Writes every FMU of the registry ([`FMUS`]: the two actuators, the controller and the reference
+/// source of the closed-loop systems) into `out`, binary by binary.
 pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
-    let (plant_so, controller_so) = (binary("fmu_plant")?, binary("fmu_controller")?);
-    let plant_toml = actuator.to_toml();
-    let design_json = design.to_json();
-    let fmus = [
-        (models::fmu::actuator_linear::info(actuator), &plant_so, Some(("plant.toml", &plant_toml))),
-        (models::fmu::actuator_nonlinear::info(actuator), &plant_so, Some(("plant.toml", &plant_toml))),
-        (models::fmu::qft_controller::info(design), &controller_so, Some(("design.json", &design_json))),
-        (models::fmu::force_reference::info(), &controller_so, None),
-    ];
-    fmus.iter().map(|(info, so, resource)| write_fmu(info, so, *resource, out)).collect()
+    let sources = Sources { actuator, design };
+    let mut paths = Vec::new();
+    for b in Binary::ALL {
+        let so = binary(b)?;
+        for entry in FMUS.iter().filter(|e| e.binary == b) {
+            paths.push(write_fmu(entry, &sources, &so, out)?);
+        }
+    }
+    Ok(paths)
 }
 
 /// One FMU, with the resource its binary reads, written atomically ([`write_atomic`]).
-fn write_fmu(
-    info: &ModelInfo,
-    so: &Path,
-    resource: Option<(&str, &String)>,
-    out: &Path,
-) -> Result<PathBuf, ExportError> {
+fn write_fmu(entry: &Entry, sources: &Sources, so: &Path, out: &Path) -> Result<PathBuf, ExportError> {
+    let info = (entry.info)(sources);
     let path = out.join(format!("{}.fmu", info.model_identifier));
     let binary = std::fs::read(so).map_err(write_error(so))?;
-    let (xml, doc) = (model_description(info), crate::fmudoc::index_html(info));
+    let (xml, doc) = (model_description(&info), crate::fmudoc::index_html(&info, entry.equations));
+    let resource = entry.resource.zip((entry.resource_text)(sources));
     write_atomic(&path, |file| {
         let mut zip = zip::ZipWriter::new(file);
         let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
@@ -94,7 +90,7 @@ fn write_fmu(
             (format!("binaries/linux64/{}.so", info.model_identifier), &binary),
             ("documentation/index.html".into(), doc.as_bytes()),
         ];
-        entries.extend(resource.map(|(name, text)| (format!("resources/{name}"), text.as_bytes())));
+        entries.extend(resource.as_ref().map(|(name, text)| (format!("resources/{name}"), text.as_bytes())));
         for (name, bytes) in entries {
             zip.start_file(name, opts.unix_permissions(0o644))?;
             zip.write_all(bytes)?;
@@ -105,15 +101,15 @@ fn write_fmu(
     Ok(path)
 }
 
-/// The release shared library `lib<name>.so`: built with cargo when this program runs from its
+/// The release shared library of `binary`: built with cargo when this program runs from its
 /// workspace (so the FMU never carries a stale binary), else taken from beside the program.
-fn binary(name: &str) -> Result<PathBuf, ExportError> {
+fn binary(binary: Binary) -> Result<PathBuf, ExportError> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let crate_name = name.replace('_', "-");
+    let (crate_name, file_name) = (binary.package(), binary.file_name());
     if workspace.join("Cargo.toml").exists() {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let status = Command::new(cargo)
-            .args(["build", "--release", "-q", "-p", &crate_name])
+            .args(["build", "--release", "-q", "-p", crate_name])
             .current_dir(&workspace)
             .status()
             .map_err(|e| ExportError::Binaries(format!("cannot run cargo to build {crate_name}: {e}")))?;
@@ -121,13 +117,13 @@ fn binary(name: &str) -> Result<PathBuf, ExportError> {
             return Err(ExportError::Binaries(format!("`cargo build --release -p {crate_name}` failed")));
         }
         let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| workspace.join("target"), PathBuf::from);
-        return Ok(target.join(format!("release/lib{name}.so")));
+        return Ok(target.join("release").join(&file_name));
     }
-    let beside = std::env::current_exe().ok().and_then(|e| e.parent().map(|d| d.join(format!("lib{name}.so"))));
+    let beside = std::env::current_exe().ok().and_then(|e| e.parent().map(|d| d.join(&file_name)));
     match beside {
         Some(p) if p.exists() => Ok(p),
         _ => Err(ExportError::Binaries(format!(
-            "lib{name}.so is not beside the qft program; build it with `cargo build --release -p {crate_name}`"
+            "{file_name} is not beside the qft program; build it with `cargo build --release -p {crate_name}`"
         ))),
     }
 }

@@ -146,11 +146,13 @@ fn unknowns(w: &mut W, element: &str, list: &[Dependency]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use models::fmu::FmuModel;
+    use models::fmu::actuator_linear::ActuatorLinear;
     use models::plant::UncertaintyBox;
 
     #[test]
     fn elements_come_in_schema_order_and_carry_the_guid() {
-        let info = models::fmu::actuator_linear::info(&UncertaintyBox::paper());
+        let info = ActuatorLinear::info(&UncertaintyBox::paper());
         let xml = model_description(&info);
         let order = [
             "<CoSimulation",

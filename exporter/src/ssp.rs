@@ -16,6 +16,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use models::fmi2::info::{Causality, ModelInfo, UNITS, Unit};
+use models::fmu::FmuModel;
+use models::fmu::actuator_linear::ActuatorLinear;
+use models::fmu::actuator_nonlinear::ActuatorNonlinear;
+use models::fmu::force_reference::ForceReference;
+use models::fmu::qft_controller::QftController;
 use models::plant::UncertaintyBox;
 use models::qft::design::Design;
 use quick_xml::Writer;
@@ -57,8 +62,8 @@ impl Plant {
 
     fn info(self, actuator: &UncertaintyBox) -> ModelInfo {
         match self {
-            Plant::Linear => models::fmu::actuator_linear::info(actuator),
-            Plant::Nonlinear => models::fmu::actuator_nonlinear::info(actuator),
+            Plant::Linear => ActuatorLinear::info(actuator),
+            Plant::Nonlinear => ActuatorNonlinear::info(actuator),
         }
     }
 }
@@ -251,8 +256,8 @@ fn component(w: &mut W, c: &Component) {
 /// `SystemStructure.ssd` of the closed loop with `plant`.
 pub fn system_structure(design: &Design, actuator: &UncertaintyBox, plant: Plant) -> String {
     let components = [
-        Component { name: "reference", info: models::fmu::force_reference::info() },
-        Component { name: "controller", info: models::fmu::qft_controller::info(design) },
+        Component { name: "reference", info: ForceReference::info(&()) },
+        Component { name: "controller", info: QftController::info(design) },
         Component { name: "plant", info: plant.info(actuator) },
     ];
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);

@@ -2,17 +2,20 @@
 //!
 //! Everything the `qft` program and the FMUs compute lives here, once.
 //!
-//! ## A tour
+//! ## Floor plan
 //!
 //! The crate is in wings, each a folder whose `mod.rs` says what lives there and what it may
-//! import; the arrows below are the only imports between them (no cycles):
+//! import. A wing imports only wings to its left, and `fmu` also `fmi2`, so there is no import
+//! cycle (`tests/architecture.rs` checks it):
 //!
 //! ```text
-//! lti  <-  plant  <-  qft  <-  compensator  <-  fmu  ->  fmi2
-//!   (poly, tf, ss)  (box, plant,  (specs, templates, bounds,   (u = sat(K (F r - y)))  (the FMU models   (the FMI 2.0
-//!                    samplers,     shaping, prefilter,                                   and their        plumbing,
-//!                    nonlinear)    analysis, engine, design)                             registry)        once)
+//! lti <- plant <- qft <- compensator <- fmu -> fmi2
 //! ```
+//! - `lti`: poly, tf, ss;
+//! - `plant`: the ten parameters, the uncertainty box, one plant, the samplers, the nonlinear actuator;
+//! - `qft`: specs, templates, bounds, shaping, prefilter, analysis, the engine, the design file;
+//! - `compensator`: `u = sat(K (F r - y))` as it runs;
+//! - `fmu`: the FMU models and their registry; `fmi2`: the FMI 2.0 plumbing, which knows no model;
 //! plus three leaves any wing may use: [`paper`] (the paper's published figures), [`step_info`]
 //! (step-response figures) and `files` (text helpers of the file readers).
 //!

@@ -85,11 +85,23 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 /// Reads a plant file under `catch_unwind` and checks the properties every input must have;
 /// returns the result for the mutation-specific checks.
 fn check_plant(text: &str) -> Result<Result<UncertaintyBox, PlantError>, TestCaseError> {
-    let result = catch_unwind(AssertUnwindSafe(|| UncertaintyBox::from_toml_str(text)))
-        .map_err(|p| TestCaseError::fail(format!("panic `{}` on plant input {text:?}", panic_message(&*p))))?;
+    check_reader("plant", text, UncertaintyBox::from_toml_str, check_accepted_plant, check_plant_error)
+}
+
+/// Reads `text` with `read` under `catch_unwind` (a panic fails the case, naming the `what`
+/// input), then checks the value with `accepted` or the error with `refused`.
+fn check_reader<T, E>(
+    what: &str,
+    text: &str,
+    read: impl Fn(&str) -> Result<T, E>,
+    accepted: impl Fn(&str, &T) -> Result<(), TestCaseError>,
+    refused: impl Fn(&str, &E) -> Result<(), TestCaseError>,
+) -> Result<Result<T, E>, TestCaseError> {
+    let result = catch_unwind(AssertUnwindSafe(|| read(text)))
+        .map_err(|p| TestCaseError::fail(format!("panic `{}` on {what} input {text:?}", panic_message(&*p))))?;
     match &result {
-        Ok(a) => check_accepted_plant(text, a)?,
-        Err(e) => check_plant_error(text, e)?,
+        Ok(value) => accepted(text, value)?,
+        Err(e) => refused(text, e)?,
     }
     Ok(result)
 }
@@ -577,13 +589,7 @@ fn design_error_path(e: &DesignError) -> Option<String> {
 }
 
 fn check_design(text: &str) -> Result<Result<Design, DesignError>, TestCaseError> {
-    let result = catch_unwind(AssertUnwindSafe(|| Design::from_json(text)))
-        .map_err(|p| TestCaseError::fail(format!("panic `{}` on design input {text:?}", panic_message(&*p))))?;
-    match &result {
-        Ok(d) => check_accepted_design(text, d)?,
-        Err(e) => check_design_error(text, e)?,
-    }
-    Ok(result)
+    check_reader("design", text, Design::from_json, check_accepted_design, check_design_error)
 }
 
 fn check_accepted_design(text: &str, d: &Design) -> Result<(), TestCaseError> {

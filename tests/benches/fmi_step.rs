@@ -11,12 +11,9 @@
 //!
 //! Environment: `FMI_BENCH_STEPS` (default 500000) and `FMI_BENCH_RUNS` (default 7).
 
-#[path = "../examples/support/mod.rs"]
-mod support;
-
 use std::time::Instant;
 
-use support::{Fmu, Instance, OK, unpacked};
+use e2e::host::{Fmu, Instance, OK, unpacked};
 
 const H: f64 = 1e-3;
 const TARGET_NS: f64 = 200.0;

@@ -10,10 +10,7 @@
 //! `--leak-one` forgets one instance without `fmi2FreeInstance` at the end: the negative control
 //! that shows the valgrind check does see a leak.
 
-#[path = "support/mod.rs"]
-mod support;
-
-use support::{ERROR, Fmu};
+use e2e::host::{self, ERROR, Fmu};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -72,11 +69,11 @@ fn run(fmu: &Fmu, cycles: usize, steps: usize) -> f64 {
             t += h;
             checksum += instance.get(output).unwrap();
         }
-        let bytes = support::save_and_restore(&mut instance);
+        let bytes = host::save_and_restore(&mut instance);
         let mut corrupted = bytes.clone();
         let middle = corrupted.len() / 2;
         corrupted[middle] ^= 0x55;
-        let mut refused: support::FmuState = std::ptr::null_mut();
+        let mut refused: host::FmuState = std::ptr::null_mut();
         // SAFETY: a live instance and a readable buffer.
         let status = unsafe {
             (fmu.api.deserialize_fmu_state)(instance.component(), corrupted.as_ptr(), corrupted.len(), &mut refused)

@@ -1,9 +1,14 @@
 //! Support for the end-to-end tests in `tests/tests/`: finding (or building) the `qft` program
-//! and running it as a user would.
+//! and running it as a user would, the FMUs it exports (named by the registry,
+//! [`models::fmu::FMUS`]), and the FMI host that loads them ([`host`]).
+
+pub mod host;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
+
+use models::fmu::FMUS as REGISTRY;
 
 /// The workspace root.
 pub fn root() -> PathBuf {
@@ -18,15 +23,21 @@ pub fn qft_bin() -> &'static Path {
         if let Ok(bin) = std::env::var("QFT_BIN") {
             return PathBuf::from(bin);
         }
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .args(["build", "--release", "-q", "-p", "exporter", "--bin", "qft"])
-            .current_dir(root())
-            .status()
-            .expect("cargo runs");
-        assert!(status.success(), "building qft failed");
+        cargo_build(&["-p", "exporter", "--bin", "qft"]);
         target_dir().join("release/qft")
     })
+}
+
+/// `cargo build --release -q` with `args` in the workspace; fails the test if the build does.
+pub fn cargo_build(args: &[&str]) {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .args(["build", "--release", "-q"])
+        .args(args)
+        .current_dir(root())
+        .status()
+        .expect("cargo runs");
+    assert!(status.success(), "cargo build {args:?} failed");
 }
 
 /// Runs `qft` with `args`.
@@ -47,12 +58,22 @@ pub fn floats(v: &serde_json::Value) -> Vec<f64> {
     v.as_array().expect("an array").iter().map(|x| x.as_f64().expect("a number")).collect()
 }
 
-/// The model identifiers of the plant and controller FMUs `qft export fmu` writes (the closed
-/// loop's three; [`ALL_FMUS`] adds the reference source).
-pub const FMUS: [&str; 3] = ["ActuatorLinear", "ActuatorNonlinear", "QftController"];
+/// Every FMU `qft export fmu` writes, by model identifier: the registry's, in its order.
+pub const ALL_FMUS: [&str; REGISTRY.len()] = {
+    let mut names = [""; REGISTRY.len()];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = REGISTRY[i].identifier;
+        i += 1;
+    }
+    names
+};
 
-/// Every FMU `qft export fmu` writes: [`FMUS`] and the reference source `ForceReference`.
-pub const ALL_FMUS: [&str; 4] = ["ActuatorLinear", "ActuatorNonlinear", "QftController", "ForceReference"];
+/// The FMUs made from a plant or design file (each carries it under `resources/`): the closed
+/// loop's plants and controller, [`ALL_FMUS`] without the reference source.
+pub fn fmus_with_resources() -> impl Iterator<Item = &'static str> {
+    REGISTRY.iter().filter(|e| e.resource.is_some()).map(|e| e.identifier)
+}
 
 /// The cargo target folder: `CARGO_TARGET_DIR` if set, else `target/` in the workspace.
 pub fn target_dir() -> PathBuf {

@@ -30,19 +30,11 @@ fn every_file_from_the_default_plant_and_the_design_verifies() {
     for stage in ["[1/6] design", "[2/6] FMUs", "[3/6] SSP", "[4/6] Modelica", "[5/6] report.html", "[6/6] index.md"] {
         assert!(stderr.contains(stage), "progress lacks {stage}: {stderr}");
     }
-    let files = [
-        "design.json",
-        "ActuatorLinear.fmu",
-        "ActuatorNonlinear.fmu",
-        "QftController.fmu",
-        "ForceReference.fmu",
-        "ClosedLoop.ssp",
-        "ClosedLoopNonlinear.ssp",
-        "HydraulicQft/package.mo",
-        "report.html",
-        "index.md",
-    ];
-    for f in files {
+    let fmus = e2e::ALL_FMUS.map(|name| format!("{name}.fmu"));
+    let others = ["ClosedLoop.ssp", "ClosedLoopNonlinear.ssp", "HydraulicQft/package.mo", "report.html", "index.md"];
+    let files: Vec<&str> =
+        std::iter::once("design.json").chain(fmus.iter().map(String::as_str)).chain(others).collect();
+    for &f in &files {
         let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(meta.len() > 0, "{f} is empty");
     }

@@ -1,7 +1,7 @@
 //! Property-based fuzzing of the FMI 2.0 C ABI of the four exported FMUs (ActuatorLinear,
 //! ActuatorNonlinear, QftController, ForceReference), loaded as a tool loads them: `qft export
 //! fmu`, unpack, `dlopen` of `binaries/linux64/<id>.so` and every co-simulation function looked
-//! up by name (`exporter::host`, through `tests/examples/support/mod.rs`), the variables as its
+//! up by name (`exporter::host`, through `e2e::host`), the variables as its
 //! reading of `modelDescription.xml` gives them.
 //!
 //! Each case is a random call sequence on one instance: every co-simulation function in every
@@ -35,17 +35,14 @@
 //!     cargo test --release -p e2e --test fmi_fuzz -- --nocapture --test-threads=4
 //! ```
 
-#[path = "../examples/support/mod.rs"]
-mod support;
-
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use e2e::ALL_FMUS;
+use e2e::host::{self, Callbacks, Component, DISCARD, ERROR, Fmu, FmuState, OK, Status, Vr, unpacked};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestError, TestRng, TestRunner};
-use support::{Callbacks, Component, DISCARD, ERROR, Fmu, FmuState, OK, Status, Vr, unpacked};
 
 /// Call sequences per FMU in the default (CI) mode.
 const CASES: u32 = 3000;
@@ -605,7 +602,7 @@ struct Slot {
 
 struct Run<'a> {
     ctx: &'a Ctx,
-    instance: support::Instance<'a>,
+    instance: host::Instance<'a>,
     sh: Shadow,
     /// The communication point of the last successful step.
     previous: f64,
@@ -1329,7 +1326,7 @@ impl<'a> Run<'a> {
         let wrong_guid = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
         let resources = CString::new(fmu.resources.as_str()).unwrap();
         let http = CString::new("http://example.invalid/resources").unwrap();
-        let needs_resources = self.ctx.name != "ForceReference";
+        let needs_resources = models::fmu::entry(&self.ctx.name).is_some_and(|e| e.resource.is_some());
         // (fmuType, guid, resources, callbacks, name, may it succeed)
         let (kind, g, r, cb, n, may): (c_int, *const c_char, *const c_char, *const c_void, *const c_char, bool) =
             match which {
@@ -1512,13 +1509,13 @@ fn the_oracle_state_table_is_the_standards() {
 // ---------------------------------------------------------------------------------------------
 
 /// An instance of the context's FMU, set up at 0 and initialized.
-fn initialized(ctx: &Ctx) -> support::Instance<'_> {
+fn initialized(ctx: &Ctx) -> host::Instance<'_> {
     let mut instance = ctx.fmu.instantiate("regression", false).unwrap();
     instance.initialize(0.0, None).unwrap();
     instance
 }
 
-fn last_error(instance: &support::Instance) -> String {
+fn last_error(instance: &host::Instance) -> String {
     instance.log().lines().rev().find(|l| l.contains("status 3")).unwrap_or_default().to_string()
 }
 
@@ -1673,7 +1670,7 @@ fn resealed_buffers_with_impossible_content_are_refused() {
 fn a_refused_set_fmu_state_leaves_the_model_as_it_was() {
     let ctx = Ctx::new("ActuatorNonlinear");
     let (v, f) = (ctx.fmu.vr("V").unwrap(), ctx.fmu.vr("F").unwrap());
-    let run = |instance: &mut support::Instance, from: usize| -> Vec<f64> {
+    let run = |instance: &mut host::Instance, from: usize| -> Vec<f64> {
         (from..from + 20)
             .map(|k| {
                 instance.set(&[v], &[0.5]).unwrap();

@@ -1,5 +1,5 @@
 //! Memory and isolation of the exported FMUs, through the C ABI as a tool uses it (`dlopen` of the
-//! binary inside the unpacked FMU: `exporter::host`, through `tests/examples/support/mod.rs`):
+//! binary inside the unpacked FMU: `exporter::host`, through `e2e::host`):
 //!
 //! - 10,000 instance life cycles of each of the four FMUs leave the resident memory flat: less
 //!   than [`RSS_BOUND`] growth between cycle 100 and cycle 10,100;
@@ -8,15 +8,12 @@
 //!   deserialize, free / free) on all four under valgrind memcheck: no byte definitely lost, an
 //!   ERROR SUMMARY of 0 errors, no invalid read or write.
 
-#[path = "../examples/support/mod.rs"]
-mod support;
-
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
-use e2e::{ALL_FMUS, root, target_dir};
-use support::{Fmu, unpacked, unpacked_all};
+use e2e::host::{self, Fmu, unpacked, unpacked_all};
+use e2e::{ALL_FMUS, cargo_build, target_dir};
 
 /// Allowed growth of the resident set over 10,000 cycles, after 100 warm-up cycles.
 const RSS_BOUND: u64 = 2 << 20;
@@ -45,7 +42,7 @@ fn cycle(fmu: &Fmu, io: &Io, k: usize) -> f64 {
         t += 1e-3;
         sum += instance.get(output).unwrap();
     }
-    support::save_and_restore(&mut instance);
+    host::save_and_restore(&mut instance);
     instance.terminate().unwrap();
     sum
 }
@@ -83,17 +80,17 @@ fn ten_thousand_life_cycles_keep_the_resident_memory_flat() {
         for k in 1..WARM_UP {
             assert_eq!(cycle(&fmu, &io, k), first, "{name}: cycle {k} differs from cycle 0");
         }
-        let before = support::resident_bytes();
+        let before = host::resident_bytes();
         let mut peak = before;
         let started = std::time::Instant::now();
         for k in WARM_UP..WARM_UP + CYCLES {
             let sum = cycle(&fmu, &io, k);
             assert_eq!(sum, first, "{name}: cycle {k} differs from cycle 0");
             if k % 500 == 0 {
-                peak = peak.max(support::resident_bytes());
+                peak = peak.max(host::resident_bytes());
             }
         }
-        let after = support::resident_bytes();
+        let after = host::resident_bytes();
         peak = peak.max(after);
         let growth = after.saturating_sub(before);
         println!(
@@ -134,7 +131,7 @@ fn run_instances(
 ) -> Vec<Vec<f64>> {
     let Io { inputs, output, .. } = io(fmu);
     let mut outputs = vec![Vec::with_capacity(steps); n];
-    let step = |instance: &mut support::Instance, i: usize, k: usize, out: &mut Vec<f64>| {
+    let step = |instance: &mut host::Instance, i: usize, k: usize, out: &mut Vec<f64>| {
         instance.set(&inputs, &input(i, k)).unwrap();
         instance.step(k as f64 * 1e-3, 1e-3).unwrap();
         out.push(instance.get(output).unwrap());
@@ -286,13 +283,7 @@ fn valgrind() -> PathBuf {
 fn fmu_cycles() -> &'static std::path::Path {
     static EXAMPLE: OnceLock<PathBuf> = OnceLock::new();
     EXAMPLE.get_or_init(|| {
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let status = Command::new(cargo)
-            .args(["build", "--release", "-q", "-p", "e2e", "--example", "fmu_cycles"])
-            .current_dir(root())
-            .status()
-            .expect("cargo runs");
-        assert!(status.success(), "building the example fmu_cycles failed");
+        cargo_build(&["-p", "e2e", "--example", "fmu_cycles"]);
         target_dir().join("release/examples/fmu_cycles")
     })
 }

@@ -6,14 +6,11 @@
 //!
 //! The threads meet at a barrier before the first step and every [`MEET`] steps, so that their
 //! calls really overlap rather than run one thread after another. The FMUs are loaded as a tool
-//! loads them (`dlopen` of the exported binaries, `tests/examples/support/mod.rs`).
-
-#[path = "../examples/support/mod.rs"]
-mod support;
+//! loads them (`dlopen` of the exported binaries, `e2e::host`).
 
 use std::sync::{Barrier, Mutex};
 
-use support::{Fmu, Vr, unpacked};
+use e2e::host::{Fmu, Vr, unpacked};
 
 const THREADS: usize = 8;
 const STEPS: usize = 3000;

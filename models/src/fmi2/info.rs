@@ -256,6 +256,38 @@ pub fn fnv1a_128(bytes: &[u8]) -> u128 {
     bytes.iter().fold(OFFSET, |h, &b| (h ^ b as u128).wrapping_mul(PRIME))
 }
 
+/// Declares a model's leading variables once: `NAME = variable` in value-reference order gives
+/// each a `const NAME: usize` value reference (0, 1, ...), a function returning the variables in
+/// that order, and a constant that counts them (the value reference of whatever follows). The
+/// constants and the list cannot drift apart.
+///
+/// ```ignore
+/// variables! {
+///     fn scalars -> FIRST_PARAM {
+///         V = Variable::input("V", "V", 0.01, "valve voltage"),
+///         F = Variable::output("F", "N", "contact force"),
+///     }
+/// }
+/// // V = 0, F = 1, FIRST_PARAM = 2, scalars() == vec![V's variable, F's variable]
+/// ```
+macro_rules! variables {
+    (fn $list:ident -> $count:ident { $($vr:ident = $variable:expr),+ $(,)? }) => {
+        $crate::fmi2::info::variables!(@vr 0usize, $($vr),+);
+        /// How many variables the declaration holds: the value reference of the next one.
+        const $count: usize = [$(stringify!($vr)),+].len();
+        /// The declared variables, in value-reference order.
+        fn $list() -> Vec<$crate::fmi2::info::Variable> {
+            vec![$($variable),+]
+        }
+    };
+    (@vr $i:expr, $head:ident $(, $tail:ident)*) => {
+        const $head: usize = $i;
+        $crate::fmi2::info::variables!(@vr $i + 1, $($tail),*);
+    };
+    (@vr $i:expr,) => {};
+}
+pub(crate) use variables;
+
 #[cfg(test)]
 mod tests {
     use super::*;

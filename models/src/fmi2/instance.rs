@@ -602,7 +602,8 @@ mod tests {
     use std::sync::{Arc, Mutex};
 
     use super::*;
-    use crate::fmu::actuator_linear::{ActuatorLinear, info};
+    use crate::fmu::FmuModel;
+    use crate::fmu::actuator_linear::ActuatorLinear;
     use crate::plant::UncertaintyBox;
 
     #[derive(Clone, Default)]
@@ -624,7 +625,7 @@ mod tests {
         let log = Recorder::default();
         let i = Instance::new(
             "p",
-            info(&UncertaintyBox::paper()),
+            ActuatorLinear::info(&UncertaintyBox::paper()),
             Box::new(ActuatorLinear::default()),
             Box::new(log.clone()),
             false,

@@ -6,20 +6,37 @@
 //! environment preloaded by `F0`). `F` is the force deviation from that point, so that the
 //! FMU plugs into the same loop as `ActuatorLinear`; `F_contact` is the total contact force.
 
-use crate::fmi2::info::{Causality, DefaultExperiment, Dependency, Initial, ModelInfo, Variability, Variable};
+use super::model::{Binary, FmuModel};
+use super::shared::{plant_from_values, plant_parameters, valve_voltage};
+use crate::fmi2::info::{
+    Causality, DefaultExperiment, Dependency, Initial, ModelInfo, Variability, Variable, variables,
+};
 use crate::fmi2::instance::Model;
 use crate::plant::UncertaintyBox;
 use crate::plant::nonlinear::{NonlinearPlant, NonlinearSimulator, State};
 
-const V: usize = 0;
-const F: usize = 1;
-const X: usize = 2;
-const XSP: usize = 3;
-const PI: usize = 4;
-const PO: usize = 5;
-const F_CONTACT: usize = 6;
-const F0: usize = 7;
-const FIRST_PARAM: usize = 8;
+variables! {
+    fn scalars -> FIRST_PARAM {
+        V = valve_voltage(),
+        F = Variable::output("F", "N", "contact force minus the operating-point preload F0"),
+        X = Variable::output("x", "m", "piston position from the environment contact point"),
+        XSP = Variable::output("xsp", "m", "valve spool position"),
+        PI = Variable::output("Pi", "Pa", "blind-side chamber pressure, absolute"),
+        PO = Variable::output("Po", "Pa", "rod-side chamber pressure, absolute"),
+        F_CONTACT = Variable::output("F_contact", "N", "total contact force ke x"),
+        F0 = Variable {
+            name: "F0".into(),
+            description: "contact force at the operating point, (Ai - Ao)(Ps + Pr)/2".into(),
+            causality: Causality::CalculatedParameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Calculated),
+            unit: Some("N"),
+            start: None,
+            min: None,
+            max: None,
+        },
+    }
+}
 const FIRST_EXTRA: usize = FIRST_PARAM + 10;
 
 /// The physical extras beyond Table 1, in the order of [`extras_of`]: name, unit, description.
@@ -40,55 +57,6 @@ fn extras_of(p: &NonlinearPlant) -> [f64; 10] {
     [p.ps, p.pr, p.rho, p.beta, p.cd, p.v_max, p.xdb, p.p_min, p.p_max, p.dp_lam]
 }
 
-/// The model description, parameters starting at the actuator's nominal values and the
-/// extras at [`NonlinearPlant::from_linear`]'s defaults.
-pub fn info(actuator: &UncertaintyBox) -> ModelInfo {
-    let defaults = NonlinearPlant::from_linear(&actuator.nominal());
-    let mut variables = vec![
-        Variable::input(
-            "V",
-            "V",
-            0.01,
-            "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)",
-        ),
-        Variable::output("F", "N", "contact force minus the operating-point preload F0"),
-        Variable::output("x", "m", "piston position from the environment contact point"),
-        Variable::output("xsp", "m", "valve spool position"),
-        Variable::output("Pi", "Pa", "blind-side chamber pressure, absolute"),
-        Variable::output("Po", "Pa", "rod-side chamber pressure, absolute"),
-        Variable::output("F_contact", "N", "total contact force ke x"),
-        Variable {
-            name: "F0".into(),
-            description: "contact force at the operating point, (Ai - Ao)(Ps + Pr)/2".into(),
-            causality: Causality::CalculatedParameter,
-            variability: Variability::Fixed,
-            initial: Some(Initial::Calculated),
-            unit: Some("N"),
-            start: None,
-            min: None,
-            max: None,
-        },
-    ];
-    variables.extend(super::plant_parameters(&actuator.nominal()));
-    for ((name, unit, description), value) in EXTRAS.iter().zip(extras_of(&defaults)) {
-        variables.push(Variable::parameter(*name, *unit, value, *description));
-    }
-    let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
-    // At initialization the operating point follows from every parameter.
-    let on_parameters = |vr: usize| Dependency { vr: vr as u32, depends_on: None };
-    ModelInfo {
-        model_name: "ActuatorNonlinear",
-        model_identifier: "ActuatorNonlinear",
-        description: "Nonlinear hydraulic force actuator: valve lag with saturation and dead band, square-root \
-                      orifices, chamber compliance, leakage, piston and environment mechanics, pressure limits"
-            .into(),
-        variables,
-        outputs: [F, X, XSP, PI, PO, F_CONTACT].map(state_only).to_vec(),
-        initial_unknowns: [F, X, XSP, PI, PO, F_CONTACT, F0].map(on_parameters).to_vec(),
-        default_experiment: DefaultExperiment { start: 0.0, stop: 5.0, step: 1e-3 },
-    }
-}
-
 /// The running model.
 #[derive(Default)]
 pub struct ActuatorNonlinear {
@@ -96,7 +64,7 @@ pub struct ActuatorNonlinear {
 }
 
 fn params_from_values(values: &[f64]) -> Result<NonlinearPlant, String> {
-    let plant = super::plant_from_values(values, FIRST_PARAM)?;
+    let plant = plant_from_values(values, FIRST_PARAM)?;
     let e = &values[FIRST_EXTRA..FIRST_EXTRA + 10];
     let p = NonlinearPlant {
         plant,
@@ -113,6 +81,55 @@ fn params_from_values(values: &[f64]) -> Result<NonlinearPlant, String> {
     };
     p.validate().map_err(|e| e.to_string())?;
     Ok(p)
+}
+
+impl FmuModel for ActuatorNonlinear {
+    type Source = UncertaintyBox;
+    const IDENTIFIER: &'static str = "ActuatorNonlinear";
+    const BINARY: Binary = Binary::Plant;
+    const SUMMARY: &'static str = "the nonlinear actuator (valve, orifices, chambers, mechanics): `V` -> `F` (deviation from the operating point)";
+    const EQUATIONS: &'static str = "tau xsp' = ksp sat(V) - xsp                      sat: clamp to [-V_max, V_max]\n\
+         xe = dead-zone(xsp, xdb)\n\
+         extension (xe >= 0):  qi = kv xe r(Ps - Pi),  qo = kv xe r(Po - Pr)\n\
+         retraction (xe < 0):  qi = kv xe r(Pi - Pr),  qo = kv xe r(Ps - Po)     kv = Cd w sqrt(2/rho)\n\
+         r(dp) = sign(dp) sqrt|dp| for |dp| >= dp_lam, below it sqrt(dp_lam) (5/4 q - 1/4 q^3), q = dp/dp_lam (laminar)\n\
+         leakage: kl (Ps - Pi) - kl (Pi - Pr) into i,  kl (Po - Pr) - kl (Ps - Po) out of o\n\
+         Vi = V0 + Ai (x - x0),  Vo = V0 - Ao (x - x0)\n\
+         Pi' = beta/Vi (qi - Ai v),  Po' = beta/Vo (Ao v - qo),   pressures kept in [p_min, p_max]\n\
+         ma v' = Ai Pi - Ao Po - d v - ke x,  x' = v\n\
+         F = ke x - F0,  F_contact = ke x\n\n\
+         w = Ks/(Cd sqrt((Ps - Pr)/rho)), kl = Kp/2, V0 = C beta: the linearisation at the operating point\n\
+         (valve at null, Pi = Po = (Ps + Pr)/2) is exactly G(s). Integrated by Dormand-Prince 5(4) with\n\
+         error control inside each communication step.";
+
+    /// The model description, parameters starting at the actuator's nominal values and the
+    /// extras at [`NonlinearPlant::from_linear`]'s defaults.
+    fn info(actuator: &UncertaintyBox) -> ModelInfo {
+        let defaults = NonlinearPlant::from_linear(&actuator.nominal());
+        let mut variables = scalars();
+        variables.extend(plant_parameters(&actuator.nominal()));
+        for ((name, unit, description), value) in EXTRAS.iter().zip(extras_of(&defaults)) {
+            variables.push(Variable::parameter(*name, *unit, value, *description));
+        }
+        let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
+        // At initialization the operating point follows from every parameter.
+        let on_parameters = |vr: usize| Dependency { vr: vr as u32, depends_on: None };
+        ModelInfo {
+            model_name: ActuatorNonlinear::IDENTIFIER,
+            model_identifier: ActuatorNonlinear::IDENTIFIER,
+            description: "Nonlinear hydraulic force actuator: valve lag with saturation and dead band, square-root \
+                          orifices, chamber compliance, leakage, piston and environment mechanics, pressure limits"
+                .into(),
+            variables,
+            outputs: [F, X, XSP, PI, PO, F_CONTACT].map(state_only).to_vec(),
+            initial_unknowns: [F, X, XSP, PI, PO, F_CONTACT, F0].map(on_parameters).to_vec(),
+            default_experiment: DefaultExperiment { start: 0.0, stop: 5.0, step: 1e-3 },
+        }
+    }
+
+    fn new(_: &UncertaintyBox) -> Self {
+        ActuatorNonlinear::default()
+    }
 }
 
 impl Model for ActuatorNonlinear {

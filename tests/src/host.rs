@@ -1,11 +1,8 @@
 //! The FMI 2.0 host of the end-to-end tests: the product's own, [`exporter::host`], which loads
 //! the exported FMUs as any tool does (unpack, `modelDescription.xml`, `dlopen` of
 //! `binaries/linux64/<modelIdentifier>.so`, every co-simulation function by name), and what only
-//! the tests need. Shared by `tests/tests/fmu_memory.rs`, `fmu_threads.rs`, `fmi_fuzz.rs`,
-//! `tests/benches/fmi_step.rs` and the example `fmu_cycles` (they include this file with
-//! `#[path]`; it is not an example of its own).
-
-#![allow(dead_code)]
+//! the tests need. Used by `tests/tests/fmu_memory.rs`, `fmu_threads.rs`, `fmi_fuzz.rs`,
+//! `tests/benches/fmi_step.rs` and the example `fmu_cycles`.
 
 use std::ffi::c_int;
 use std::path::PathBuf;
@@ -13,17 +10,17 @@ use std::sync::OnceLock;
 
 pub use exporter::host::*;
 
-/// The four exported FMUs ([`e2e::ALL_FMUS`]) unpacked once per process, into
-/// `e2e::fmu_dir()/unpacked/`: `(model identifier, folder)`.
+/// The four exported FMUs ([`crate::ALL_FMUS`]) unpacked once per process, into
+/// `crate::fmu_dir()/unpacked/`: `(model identifier, folder)`.
 pub fn unpacked_all() -> &'static [(String, PathBuf)] {
     static DIRS: OnceLock<Vec<(String, PathBuf)>> = OnceLock::new();
     DIRS.get_or_init(|| {
-        let base = e2e::fmu_dir().join("unpacked");
-        e2e::ALL_FMUS.iter().map(|n| (n.to_string(), unpack(&e2e::fmu_path(n), &base.join(n)).unwrap())).collect()
+        let base = crate::fmu_dir().join("unpacked");
+        crate::ALL_FMUS.iter().map(|n| (n.to_string(), unpack(&crate::fmu_path(n), &base.join(n)).unwrap())).collect()
     })
 }
 
-/// The folder of the unpacked FMU `name` (one of [`e2e::ALL_FMUS`]).
+/// The folder of the unpacked FMU `name` (one of [`crate::ALL_FMUS`]).
 pub fn unpacked(name: &str) -> PathBuf {
     unpacked_all().iter().find(|(n, _)| n == name).map(|(_, d)| d.clone()).expect("one of ALL_FMUS")
 }
