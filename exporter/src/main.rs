@@ -2,24 +2,14 @@
 //!
 //! Every file or flag error ends with exit status 2 and one message naming the field.
 
-mod all;
-mod analyze;
-mod campaign;
-mod design_cmd;
-mod fmu;
-mod fmudoc;
-mod inputs;
-mod modeldesc;
-mod modelica;
-mod paper;
-mod report;
-mod ssp;
-mod step;
-mod svg;
+mod cmd;
+mod write;
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+use cmd::{all, analyze, campaign, design, export, inputs, paper, step};
 
 #[derive(Parser)]
 #[command(name = "qft", version, about = "Robust QFT control design of a hydraulic force actuator")]
@@ -35,7 +25,7 @@ enum Command {
     /// Robust analysis of a controller K and prefilter F over a plant set.
     Analyze(analyze::Args),
     /// Design K and F automatically (templates, bounds, loop shaping, prefilter, verification).
-    Design(design_cmd::Args),
+    Design(design::Args),
     /// The reproduction report: every figure of the paper beside ours, with a verdict.
     Paper(paper::Args),
     /// Write parts of a design for other tools.
@@ -67,13 +57,13 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(&args).map_err(|e| e.to_string()),
-        Command::Design(args) => design_cmd::run(&args).map_err(|e| e.to_string()),
+        Command::Design(args) => design::run(&args).map_err(|e| e.to_string()),
         Command::Paper(args) => paper::run(&args).map_err(|e| e.to_string()),
         Command::All(args) => all::run(&args).map_err(|e| e.to_string()),
-        Command::Export(Export::Fmu(args)) => fmu::run(&args).map_err(|e| e.to_string()),
-        Command::Export(Export::Report(args)) => all::run_report(&args).map_err(|e| e.to_string()),
-        Command::Export(Export::Ssp(args)) => ssp::run(&args).map_err(|e| e.to_string()),
-        Command::Export(Export::Modelica(args)) => modelica::run(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Fmu(args)) => export::run_fmu(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Report(args)) => export::run_report(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Ssp(args)) => export::run_ssp(&args).map_err(|e| e.to_string()),
+        Command::Export(Export::Modelica(args)) => export::run_modelica(&args).map_err(|e| e.to_string()),
         Command::Step(args) => step::run(&args).map_err(|e| e.to_string()),
         Command::Campaign(args) => campaign::run(&args).map_err(|e| e.to_string()),
     };

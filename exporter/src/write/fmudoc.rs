@@ -3,10 +3,11 @@
 
 use models::fmi2::info::ModelInfo;
 
-/// Escapes text for HTML.
-pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
+use super::html::{escape, page};
+
+/// Narrower than the report's: the page is prose and one table.
+const STYLE: &str = "body{font-family:sans-serif;max-width:60em;margin:2em auto}td,th{border:1px solid #ccc;\
+                     padding:2px 6px}table{border-collapse:collapse}pre{background:#f6f6f6;padding:1em}";
 
 fn equations(model_identifier: &str) -> &'static str {
     match model_identifier {
@@ -54,17 +55,14 @@ pub fn index_html(info: &ModelInfo) -> String {
             escape(&v.description)
         );
     }
-    format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{name}</title>\n\
-         <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}td,th{{border:1px solid #ccc;padding:2px 6px}}\
-         table{{border-collapse:collapse}}pre{{background:#f6f6f6;padding:1em}}</style></head><body>\n\
-         <h1>{name}</h1>\n<p>{description}</p>\n<p>FMI 2.0 co-simulation, made by hydraulic-qft. GUID {guid}.</p>\n\
+    let body = format!(
+        "<h1>{name}</h1>\n<p>{description}</p>\n<p>FMI 2.0 co-simulation, made by hydraulic-qft. GUID {guid}.</p>\n\
          <h2>Equations</h2>\n<pre>{equations}</pre>\n<h2>Variables</h2>\n<table><tr><th>name</th><th>value reference</th>\
-         <th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n{rows}</table>\n\
-         </body></html>\n",
+         <th>causality</th><th>variability</th><th>unit</th><th>start</th><th>description</th></tr>\n{rows}</table>\n",
         name = escape(info.model_name),
         description = escape(&info.description),
         guid = info.guid(),
         equations = escape(equations(info.model_identifier)),
-    )
+    );
+    page(info.model_name, STYLE, &body)
 }

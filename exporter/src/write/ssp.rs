@@ -1,8 +1,8 @@
-//! `qft export ssp`: the closed loop as SSP 1.0 systems, `ClosedLoop.ssp` (linear plant) and
+//! The closed loop as SSP 1.0 systems, `ClosedLoop.ssp` (linear plant) and
 //! `ClosedLoopNonlinear.ssp` (nonlinear plant).
 //!
-//! Each is a zip holding `SystemStructure.ssd` and the four FMUs of [`crate::fmu::export_fmus`]
-//! under `resources/`. The system has three components, `reference` (ForceReference),
+//! Each is a zip holding `SystemStructure.ssd` and the four FMUs of [`export_fmus`] under
+//! `resources/`. The system has three components, `reference` (ForceReference),
 //! `controller` (QftController) and `plant` (ActuatorLinear or ActuatorNonlinear), wired
 //! `reference.r -> controller.r`, `controller.u -> plant.V`, `plant.F -> controller.y`. Every
 //! input and output of an FMU is a connector with its unit; every parameter is bound to the
@@ -13,7 +13,6 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 use models::fmi2::info::{Causality, ModelInfo, UNITS, Unit};
 use models::plant::UncertaintyBox;
@@ -22,8 +21,8 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use zip::write::SimpleFileOptions;
 
-use crate::fmu::{ExportError, export_fmus, write_error};
-use crate::inputs::ExportArgs;
+use super::fmu::export_fmus;
+use super::output::{Staged, WriteError, write_error};
 
 const SSD_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const SSC_NS: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
@@ -63,69 +62,42 @@ impl Plant {
     }
 }
 
-pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
-    let (design, actuator) = args.load()?;
-    for path in export_ssp(&design, &actuator, &args.out)? {
-        println!("wrote {}", path.display());
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-/// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`, exporting the four FMUs
-/// they hold into a staging folder inside `out` first (removed afterwards).
-pub fn export_ssp(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
-    let staging = staging_folder(out, "fmus")?;
-    let result = export_fmus(design, actuator, &staging).and_then(|fmus| write_ssps(design, actuator, &fmus, out));
-    let _ = std::fs::remove_dir_all(&staging);
-    result
-}
-
-/// `out/.ssp-<what>-<pid>`, created empty (with `out`); a folder we cannot create anything in is
-/// reported by its own name.
-fn staging_folder(out: &Path, what: &str) -> Result<PathBuf, ExportError> {
-    std::fs::create_dir_all(out).map_err(write_error(out))?;
-    let staging = out.join(format!(".ssp-{what}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir(&staging).map_err(write_error(out))?;
-    Ok(staging)
+/// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`, with the four FMUs they hold
+/// exported for them.
+pub fn export_ssp(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
+    let staged = Staged::new(out, "ssp")?;
+    let fmus = export_fmus(design, actuator, &staged.path().join("fmus"))?;
+    publish_systems(design, actuator, &fmus, out, staged)
 }
 
 /// Writes both systems into `out` around FMUs already exported for this design and plant (the
-/// paths [`export_fmus`] returned; `qft all` passes the ones it wrote). Both archives are written
-/// to temporary files in a staging folder and renamed into place only when both are complete, so
-/// a failure leaves no half-written file.
+/// paths [`export_fmus`] returned; `qft all` passes the ones it wrote).
 pub fn write_ssps(
     design: &Design,
     actuator: &UncertaintyBox,
     fmus: &[PathBuf],
     out: &Path,
-) -> Result<Vec<PathBuf>, ExportError> {
-    let staging = staging_folder(out, "staging")?;
-    let result = stage(design, actuator, fmus, out, &staging);
-    let _ = std::fs::remove_dir_all(&staging);
-    result
+) -> Result<Vec<PathBuf>, WriteError> {
+    publish_systems(design, actuator, fmus, out, Staged::new(out, "ssp")?)
 }
 
-fn stage(
+/// Writes both archives into `staged` and publishes them into `out` only when both are complete,
+/// so a failure leaves no half-written file.
+fn publish_systems(
     design: &Design,
     actuator: &UncertaintyBox,
     fmus: &[PathBuf],
     out: &Path,
-    staging: &Path,
-) -> Result<Vec<PathBuf>, ExportError> {
-    let mut staged = Vec::new();
-    for plant in [Plant::Linear, Plant::Nonlinear] {
+    staged: Staged,
+) -> Result<Vec<PathBuf>, WriteError> {
+    let plants = [Plant::Linear, Plant::Nonlinear];
+    for plant in plants {
         let ssd = system_structure(design, actuator, plant);
-        let tmp = staging.join(plant.file_name());
-        write_archive(&tmp, &ssd, fmus).map_err(write_error(&out.join(plant.file_name())))?;
-        staged.push((tmp, out.join(plant.file_name())));
+        write_archive(&staged.path().join(plant.file_name()), &ssd, fmus)
+            .map_err(write_error(&out.join(plant.file_name())))?;
     }
-    let mut written = Vec::new();
-    for (tmp, path) in staged {
-        std::fs::rename(&tmp, &path).map_err(write_error(&path))?;
-        written.push(path);
-    }
-    Ok(written)
+    staged.publish(&plants.map(Plant::file_name))?;
+    Ok(plants.map(|plant| out.join(plant.file_name())).to_vec())
 }
 
 /// The zip: `SystemStructure.ssd` first, then `resources/<name>.fmu` for each FMU.

@@ -2,10 +2,9 @@
 //! writes the design, the FMUs, the SSP systems, the Modelica package, the HTML report and an
 //! `index.md` saying what each file is and how to run it, showing each stage and its time.
 //!
-//! Everything is written into a staging folder inside the output folder and moved into place at
-//! the end, so a run that fails leaves no half-written file behind.
+//! Everything is written into a staged folder inside the output folder and published at the end
+//! ([`Staged`]), so a run that fails leaves no half-written file behind.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -14,9 +13,13 @@ use models::plant::UncertaintyBox;
 use models::qft::design::Design;
 use models::qft::engine::{Options, design};
 
-use crate::fmu::{ExportError, export_fmus, write_atomic, write_error};
-use crate::inputs::ExportArgs;
-use crate::report::{ReportData, report_html};
+use super::CommandError;
+use super::paper::reproduction_json;
+use crate::write::fmu::export_fmus;
+use crate::write::modelica::export_modelica;
+use crate::write::output::{Staged, WriteError, write_error};
+use crate::write::report::write_report;
+use crate::write::ssp::write_ssps;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -37,49 +40,22 @@ fn stage<T>(n: usize, of: usize, name: &str, f: impl FnOnce() -> T) -> T {
     result
 }
 
-fn write(path: &Path, text: &str) -> Result<(), ExportError> {
+fn write(path: &Path, text: &str) -> Result<(), WriteError> {
     std::fs::write(path, text).map_err(write_error(path))
 }
 
-/// Writes `report.html` for a design, atomically.
-fn write_report(
-    design: &Design,
-    actuator: &UncertaintyBox,
-    failure: Option<String>,
-    out: &Path,
-) -> Result<PathBuf, ExportError> {
-    let data = ReportData::new(design, actuator, failure);
-    let html = report_html(&data, &crate::paper::reproduction_json());
-    let path = out.join("report.html");
-    write_atomic(&path, |w| w.write_all(html.as_bytes()))?;
-    Ok(path)
-}
-
-/// `qft export report`: the report alone, for an existing design.
-pub fn run_report(args: &ExportArgs) -> Result<ExitCode, ExportError> {
-    let (design, actuator) = args.load()?;
-    std::fs::create_dir_all(&args.out).map_err(write_error(&args.out))?;
-    println!("wrote {}", write_report(&design, &actuator, None, &args.out)?.display());
-    Ok(ExitCode::SUCCESS)
-}
-
-pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
-    let actuator = crate::inputs::actuator(args.plant.as_deref())?;
-    let out = &args.out;
-    std::fs::create_dir_all(out).map_err(write_error(out))?;
-    let staging = out.join(format!(".qft-all-{}", std::process::id()));
-    std::fs::create_dir_all(&staging).map_err(write_error(&staging))?;
-    let result = build(&actuator, &staging);
-    let outcome = result.and_then(|designed| publish(&staging, out).map(|()| designed));
-    let _ = std::fs::remove_dir_all(&staging);
-    let designed = outcome?;
-    println!("wrote {} (see {})", out.display(), out.join("index.md").display());
+pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
+    let actuator = super::inputs::actuator(args.plant.as_deref())?;
+    let staged = Staged::new(&args.out, "all")?;
+    let designed = build(&actuator, staged.path())?;
+    staged.publish(&OUTPUTS)?;
+    println!("wrote {} (see {})", args.out.display(), args.out.join("index.md").display());
     Ok(if designed { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
 /// Writes every file into `dir`; `Ok(false)` when no design meets the specs (only the report
 /// is written then, saying which spec failed where).
-fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, ExportError> {
+fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, WriteError> {
     const STAGES: usize = 6;
     let outcome = stage(1, STAGES, "design (templates .. verify)", || {
         design(actuator, &models::qft::specs::Specs::paper(), &Options::default())
@@ -90,16 +66,18 @@ fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, ExportError> {
             eprintln!("qft: no design meets the specs: {why}");
             let reference = Design::paper();
             let failure = format!("{why}. The plots show the paper's design on this plant for reference.");
-            stage(2, 2, "report.html", || write_report(&reference, actuator, Some(failure), dir))?;
+            stage(2, 2, "report.html", || {
+                write_report(&reference, actuator, Some(failure), &reproduction_json(), dir)
+            })?;
             return Ok(false);
         }
     };
     let d = &outcome.design;
     write(&dir.join("design.json"), &d.to_json())?;
     let fmus = stage(2, STAGES, "FMUs", || export_fmus(d, actuator, dir))?;
-    stage(3, STAGES, "SSP systems", || crate::ssp::write_ssps(d, actuator, &fmus, dir))?;
-    stage(4, STAGES, "Modelica package", || crate::modelica::export_modelica(d, actuator, dir))?;
-    stage(5, STAGES, "report.html", || write_report(d, actuator, None, dir))?;
+    stage(3, STAGES, "SSP systems", || write_ssps(d, actuator, &fmus, dir))?;
+    stage(4, STAGES, "Modelica package", || export_modelica(d, actuator, dir))?;
+    stage(5, STAGES, "report.html", || write_report(d, actuator, None, &reproduction_json(), dir))?;
     stage(6, STAGES, "index.md", || write(&dir.join("index.md"), &index_md()))?;
     Ok(true)
 }
@@ -117,32 +95,6 @@ const OUTPUTS: [&str; 10] = [
     "report.html",
     "index.md",
 ];
-
-/// Moves the new files from `staging` into `out`. The previous run's outputs are first set aside
-/// (so a failed run does not leave an earlier design beside its report) and put back if a move
-/// fails, then removed.
-fn publish(staging: &Path, out: &Path) -> Result<(), ExportError> {
-    let old = out.join(format!(".qft-old-{}", std::process::id()));
-    std::fs::create_dir_all(&old).map_err(write_error(&old))?;
-    let set_aside: Vec<&str> = OUTPUTS.iter().copied().filter(|name| out.join(name).exists()).collect();
-    for name in &set_aside {
-        std::fs::rename(out.join(name), old.join(name)).map_err(write_error(&out.join(name)))?;
-    }
-    let moved = std::fs::read_dir(staging).map_err(write_error(staging)).and_then(|entries| {
-        entries.flatten().try_for_each(|entry| {
-            let target = out.join(entry.file_name());
-            std::fs::rename(entry.path(), &target).map_err(write_error(&target))
-        })
-    });
-    if moved.is_err() {
-        for name in &set_aside {
-            let _ = std::fs::remove_dir_all(out.join(name)).or_else(|_| std::fs::remove_file(out.join(name)));
-            let _ = std::fs::rename(old.join(name), out.join(name));
-        }
-    }
-    let _ = std::fs::remove_dir_all(&old);
-    moved
-}
 
 fn index_md() -> String {
     "# hydraulic-qft output\n\n\

@@ -1,68 +1,23 @@
-//! `qft export fmu`: the three FMUs of a design, as zip files with `modelDescription.xml`, the
-//! binary under `binaries/linux64/<modelIdentifier>.so`, `documentation/index.html` and the
-//! resource the binary reads (`plant.toml` or `design.json`).
+//! The four FMUs of a design, as zip files with `modelDescription.xml`, the binary under
+//! `binaries/linux64/<modelIdentifier>.so`, `documentation/index.html` and the resource the
+//! binary reads (`plant.toml` or `design.json`).
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::Command;
 
 use models::fmi2::info::ModelInfo;
 use models::plant::UncertaintyBox;
 use models::qft::design::Design;
 use zip::write::SimpleFileOptions;
 
-use crate::inputs::{ExportArgs, InputError};
-use crate::modeldesc::model_description;
-
-/// A failure while writing FMUs.
-#[derive(Debug, thiserror::Error)]
-pub enum ExportError {
-    #[error(transparent)]
-    Input(#[from] InputError),
-    /// The output folder or a file in it cannot be written.
-    #[error("cannot write {path}: {message}")]
-    Write { path: String, message: String },
-    /// The FMU binaries are missing and cannot be built.
-    #[error("{0}")]
-    Binaries(String),
-}
-
-/// Maps an I/O error on `path` to [`ExportError::Write`], naming the path.
-pub(crate) fn write_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> ExportError + '_ {
-    move |e| ExportError::Write { path: path.display().to_string(), message: e.to_string() }
-}
-
-/// Writes `path` with `write` (buffered) into a temporary file beside it, renamed into place, so a
-/// failed write never leaves a half-written file; the temporary file is removed on failure.
-pub(crate) fn write_atomic(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), ExportError> {
-    let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let result = std::fs::File::create(&tmp).and_then(|f| {
-        let mut w = std::io::BufWriter::new(f);
-        write(&mut w)?;
-        w.flush()
-    });
-    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(write_error(path)(e));
-    }
-    Ok(())
-}
-
-pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
-    let (design, actuator) = args.load()?;
-    for path in export_fmus(&design, &actuator, &args.out)? {
-        println!("wrote {}", path.display());
-    }
-    Ok(ExitCode::SUCCESS)
-}
+use super::fmudoc::index_html;
+use super::modeldesc::model_description;
+use super::output::{WriteError, write_atomic, write_error};
 
 /// Writes `ActuatorLinear.fmu`, `ActuatorNonlinear.fmu`, `QftController.fmu` and
 /// `ForceReference.fmu` (the reference source of the closed-loop systems) into `out`.
-pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
+pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     let (plant_so, controller_so) = (binary("fmu_plant")?, binary("fmu_controller")?);
     let plant_toml = actuator.to_toml();
@@ -82,10 +37,10 @@ fn write_fmu(
     so: &Path,
     resource: Option<(&str, &String)>,
     out: &Path,
-) -> Result<PathBuf, ExportError> {
+) -> Result<PathBuf, WriteError> {
     let path = out.join(format!("{}.fmu", info.model_identifier));
     let binary = std::fs::read(so).map_err(write_error(so))?;
-    let (xml, doc) = (model_description(info), crate::fmudoc::index_html(info));
+    let (xml, doc) = (model_description(info), index_html(info));
     write_atomic(&path, |file| {
         let mut zip = zip::ZipWriter::new(file);
         let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
@@ -107,7 +62,7 @@ fn write_fmu(
 
 /// The release shared library `lib<name>.so`: built with cargo when this program runs from its
 /// workspace (so the FMU never carries a stale binary), else taken from beside the program.
-fn binary(name: &str) -> Result<PathBuf, ExportError> {
+fn binary(name: &str) -> Result<PathBuf, WriteError> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let crate_name = name.replace('_', "-");
     if workspace.join("Cargo.toml").exists() {
@@ -116,9 +71,9 @@ fn binary(name: &str) -> Result<PathBuf, ExportError> {
             .args(["build", "--release", "-q", "-p", &crate_name])
             .current_dir(&workspace)
             .status()
-            .map_err(|e| ExportError::Binaries(format!("cannot run cargo to build {crate_name}: {e}")))?;
+            .map_err(|e| WriteError::Binaries(format!("cannot run cargo to build {crate_name}: {e}")))?;
         if !status.success() {
-            return Err(ExportError::Binaries(format!("`cargo build --release -p {crate_name}` failed")));
+            return Err(WriteError::Binaries(format!("`cargo build --release -p {crate_name}` failed")));
         }
         let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| workspace.join("target"), PathBuf::from);
         return Ok(target.join(format!("release/lib{name}.so")));
@@ -126,7 +81,7 @@ fn binary(name: &str) -> Result<PathBuf, ExportError> {
     let beside = std::env::current_exe().ok().and_then(|e| e.parent().map(|d| d.join(format!("lib{name}.so"))));
     match beside {
         Some(p) if p.exists() => Ok(p),
-        _ => Err(ExportError::Binaries(format!(
+        _ => Err(WriteError::Binaries(format!(
             "lib{name}.so is not beside the qft program; build it with `cargo build --release -p {crate_name}`"
         ))),
     }

@@ -1,32 +1,24 @@
-//! `qft export modelica`: a self-contained Modelica package `HydraulicQft` (one `package.mo`,
-//! no Modelica Standard Library) with the linear and nonlinear actuator, the QFT controller
-//! (prefilter and controller as state-space blocks, saturation, anti-windup), a reference step
-//! and the closed loops `Examples.ClosedLoop` and `Examples.ClosedLoopNonlinear`.
+//! A self-contained Modelica package `HydraulicQft` (one `package.mo`, no Modelica Standard
+//! Library) with the linear and nonlinear actuator, the QFT controller (prefilter and controller
+//! as state-space blocks, saturation, anti-windup), a reference step and the closed loops
+//! `Examples.ClosedLoop` and `Examples.ClosedLoopNonlinear`.
 //!
 //! The package text is `modelica/package.mo`; the design's coefficients and the plant's
-//! parameters are filled in as the default parameter values. The folder is written next to its
-//! final place and renamed into it, so an export never leaves a half-written package.
+//! parameters are filled in as the default parameter values. The folder is written into a staged
+//! folder and published whole, so an export never leaves a half-written package.
 
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 use models::plant::nonlinear::NonlinearPlant;
 use models::plant::{Param, Plant, UncertaintyBox};
 use models::qft::design::Design;
 
-use crate::fmu::{ExportError, write_error};
-use crate::inputs::ExportArgs;
+use super::output::{Staged, WriteError, write_error};
 
 /// The package's name and folder.
 pub const PACKAGE: &str = "HydraulicQft";
 
 const TEMPLATE: &str = include_str!("modelica/package.mo");
-
-pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
-    let (design, actuator) = args.load()?;
-    println!("wrote {}", export_modelica(&design, &actuator, &args.out)?.display());
-    Ok(ExitCode::SUCCESS)
-}
 
 /// A Modelica real literal that reads back as the same f64.
 fn num(x: f64) -> String {
@@ -87,42 +79,21 @@ pub fn package_text(design: &Design, actuator: &UncertaintyBox) -> String {
 
 /// Writes `out/HydraulicQft/package.mo` (and `package.order`), replacing an earlier export
 /// whole; returns the package folder.
-pub fn export_modelica(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<PathBuf, ExportError> {
-    std::fs::create_dir_all(out).map_err(write_error(out))?;
+pub fn export_modelica(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<PathBuf, WriteError> {
+    let staged = Staged::new(out, "modelica")?;
     let target = out.join(PACKAGE);
-    let staging = out.join(format!(".{PACKAGE}.tmp-{}", std::process::id()));
-    let old = out.join(format!(".{PACKAGE}.old-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&staging);
-    std::fs::create_dir(&staging).map_err(write_error(out))?;
-    let written = (|| -> std::io::Result<()> {
-        std::fs::write(staging.join("package.mo"), package_text(design, actuator))?;
-        std::fs::write(
-            staging.join("package.order"),
-            "ForceStep\nTransferFunction\nQftController\nActuatorLinear\nActuatorNonlinear\nExamples\n",
-        )?;
-        Ok(())
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(write_error(&target.join("package.mo"))(e));
-    }
-    // Move an earlier export aside, put the new one in its place, then drop the old one.
-    let had_old = target.exists();
-    if had_old && let Err(e) = std::fs::rename(&target, &old) {
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(write_error(&target)(e));
-    }
-    if let Err(e) = std::fs::rename(&staging, &target) {
-        if had_old {
-            let _ = std::fs::rename(&old, &target);
-        }
-        let _ = std::fs::remove_dir_all(&staging);
-        return Err(write_error(&target)(e));
-    }
-    if had_old && std::fs::remove_dir_all(&old).is_err() {
-        let _ = std::fs::remove_file(&old);
-    }
+    write_package(&staged.path().join(PACKAGE), design, actuator).map_err(write_error(&target.join("package.mo")))?;
+    staged.publish(&[PACKAGE])?;
     Ok(target)
+}
+
+fn write_package(dir: &Path, design: &Design, actuator: &UncertaintyBox) -> std::io::Result<()> {
+    std::fs::create_dir(dir)?;
+    std::fs::write(dir.join("package.mo"), package_text(design, actuator))?;
+    std::fs::write(
+        dir.join("package.order"),
+        "ForceStep\nTransferFunction\nQftController\nActuatorLinear\nActuatorNonlinear\nExamples\n",
+    )
 }
 
 #[cfg(test)]

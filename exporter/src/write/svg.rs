@@ -1,9 +1,10 @@
-//! Line and marker plots as inline SVG, for the HTML report: axes with ticks and units, a grid,
-//! a legend, linear or logarithmic x. Small on purpose: the report needs a handful of plots.
+//! Line and marker plots as inline SVG, for the HTML pages (the report, the campaign page): axes
+//! with ticks and units, a grid, a legend, linear or logarithmic x. Small on purpose: the pages
+//! need a handful of plots.
 
 use std::fmt::Write as _;
 
-use crate::fmudoc::escape;
+use super::html::escape;
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]

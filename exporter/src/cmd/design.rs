@@ -10,8 +10,9 @@ use models::lti::tf::Tf;
 use models::qft::engine::{self, Options, Outcome};
 use models::qft::shaping::Structure;
 
-use crate::fmu::{ExportError, write_atomic};
-use crate::inputs::{InputError, PlantArgs, design};
+use super::CommandError;
+use super::inputs::{InputError, PlantArgs, design};
+use crate::write::output::write_atomic;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -41,11 +42,11 @@ pub struct Args {
     json: bool,
 }
 
-fn flag(flag: &'static str, value: impl ToString, allowed: &'static str) -> ExportError {
+fn flag(flag: &'static str, value: impl ToString, allowed: &'static str) -> CommandError {
     InputError::Flag { flag, value: value.to_string(), allowed }.into()
 }
 
-pub fn run(args: &Args) -> Result<ExitCode, ExportError> {
+pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
     if !(2..=4).contains(&args.grid) {
         return Err(flag("grid", args.grid, "give 2 to 4 points per parameter (3 is the paper's 3^10 grid)"));
     }

@@ -5,6 +5,8 @@
 //! reproduction of the paper's figures.
 
 use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 
 use models::lti::tf::{Tf, db, logspace};
 use models::plant::{Param, Plant, UncertaintyBox, grid};
@@ -13,8 +15,15 @@ use models::qft::bounds::{Bound, PointSpec, SCAN_DB, u_contour};
 use models::qft::design::Design;
 use models::qft::templates::{Template, high_frequency_spread};
 
-use crate::fmudoc::escape;
-use crate::svg::{Label, Plot, Series, Style};
+use super::html::{escape, page};
+use super::output::{WriteError, write_atomic};
+use super::svg::{Label, Plot, Series, Style};
+
+/// The style of the report, which the campaign page shares: tables of right-aligned figures,
+/// verdicts in colour, the plots one below the other.
+pub const STYLE: &str = "body{font-family:sans-serif;max-width:70em;margin:1em auto;padding:0 1em}\
+                         table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;\
+                         text-align:right}.ok{color:#176d22}.bad{color:#b00020}svg{display:block;margin:1em 0}";
 
 const COLORS: [&str; 10] =
     ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
@@ -355,7 +364,7 @@ fn tf_html(name: &str, t: &Tf) -> String {
 }
 
 /// The page. `reproduction` is the JSON of `qft paper --json`.
-pub fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String {
+fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String {
     let a = &d.analysis;
     let all_met = a.tracking_met && a.within_bounds && a.stability_met && a.unstable == 0 && d.failure.is_none();
     let status = match &d.failure {
@@ -384,16 +393,20 @@ pub fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> Str
         pf = prefilter_fit(d),
         repro = reproduction(reproduction_json),
     );
-    page("QFT design report", &body)
+    page("QFT design report", STYLE, &body)
 }
 
-/// A self-contained HTML page: `title`, the shared style, and `body`.
-pub fn page(title: &str, body: &str) -> String {
-    format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\
-         body{{font-family:sans-serif;max-width:70em;margin:1em auto;padding:0 1em}}\
-         table{{border-collapse:collapse;margin:0.5em 0}}td,th{{border:1px solid #ccc;padding:2px 6px;text-align:right}}\
-         .ok{{color:#176d22}}.bad{{color:#b00020}}svg{{display:block;margin:1em 0}}</style></head><body>\n{body}</body></html>\n",
-        escape(title)
-    )
+/// Writes `out/report.html` for `design` on `actuator` atomically, with the paper's reproduction
+/// (`reproduction_json`, what `qft paper --json` prints); returns its path.
+pub fn write_report(
+    design: &Design,
+    actuator: &UncertaintyBox,
+    failure: Option<String>,
+    reproduction_json: &serde_json::Value,
+    out: &Path,
+) -> Result<PathBuf, WriteError> {
+    let html = report_html(&ReportData::new(design, actuator, failure), reproduction_json);
+    let path = out.join("report.html");
+    write_atomic(&path, |w| w.write_all(html.as_bytes()))?;
+    Ok(path)
 }

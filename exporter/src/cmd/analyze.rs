@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use models::qft::analysis::{Analysis, analyze, dense_grid};
 
-use crate::inputs::{InputError, PlantArgs, design};
+use super::inputs::{InputError, PlantArgs, design};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

@@ -18,7 +18,7 @@ use models::plant::NonlinearError;
 use models::plant::nonlinear::{NonlinearPlant, NonlinearSimulator};
 use models::qft::DesignError;
 
-use crate::inputs::{InputError, StepArgs, design};
+use super::inputs::{InputError, StepArgs, design};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -84,7 +84,7 @@ pub fn run(args: &Args) -> Result<ExitCode, StepError> {
     let StepArgs { amplitude, t_end, dt } = args.step;
     args.step.check()?;
     let d = design(&args.design)?;
-    let plant = crate::inputs::actuator(args.plant.as_deref())?.nominal();
+    let plant = super::inputs::actuator(args.plant.as_deref())?.nominal();
     let (times, force) = if args.nonlinear {
         nonlinear_loop(&d, &plant, args)?
     } else {

@@ -12,7 +12,7 @@ use models::qft::specs::Specs;
 use models::qft::templates::{Template, high_frequency_spread, polygon_area};
 use serde::Serialize;
 
-use crate::inputs::InputError;
+use super::inputs::InputError;
 use models::paper::{PAPER_K, TABLE2, TABLE3, TABLE4};
 
 #[derive(clap::Args, Debug)]
