@@ -1,68 +1,23 @@
-//! `qft export fmu`: the three FMUs of a design, as zip files with `modelDescription.xml`, the
-//! binary under `binaries/linux64/<modelIdentifier>.so`, `documentation/index.html` and the
-//! resource the binary reads (`plant.toml` or `design.json`).
+//! The four FMUs of a design, as zip files with `modelDescription.xml`, the binary under
+//! `binaries/linux64/<modelIdentifier>.so`, `documentation/index.html` and the resource the
+//! binary reads (`plant.toml` or `design.json`).
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::Command;
 
 use models::fmu::{Binary, Entry, FMUS, Sources};
 use models::plant::UncertaintyBox;
 use models::qft::design::Design;
 use zip::write::SimpleFileOptions;
 
-use crate::inputs::{ExportArgs, InputError};
-use crate::modeldesc::model_description;
-
-/// A failure while writing FMUs.
-#[derive(Debug, thiserror::Error)]
-pub enum ExportError {
-    #[error(transparent)]
-    Input(#[from] InputError),
-    /// The output folder or a file in it cannot be written.
-    #[error("cannot write {path}: {message}")]
-    Write { path: String, message: String },
-    /// The FMU binaries are missing and cannot be built.
-    #[error("{0}")]
-    Binaries(String),
-}
-
-/// Maps an I/O error on `path` to [`ExportError::Write`], naming the path.
-pub(crate) fn write_error<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> ExportError + '_ {
-    move |e| ExportError::Write { path: path.display().to_string(), message: e.to_string() }
-}
-
-/// Writes `path` with `write` (buffered) into a temporary file beside it, renamed into place, so a
-/// failed write never leaves a half-written file; the temporary file is removed on failure.
-pub(crate) fn write_atomic(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), ExportError> {
-    let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let result = std::fs::File::create(&tmp).and_then(|f| {
-        let mut w = std::io::BufWriter::new(f);
-        write(&mut w)?;
-        w.flush()
-    });
-    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(write_error(path)(e));
-    }
-    Ok(())
-}
-
-pub fn run(args: &ExportArgs) -> Result<ExitCode, ExportError> {
-    let (design, actuator) = args.load()?;
-    for path in export_fmus(&design, &actuator, &args.out)? {
-        println!("wrote {}", path.display());
-    }
-    Ok(ExitCode::SUCCESS)
-}
+use super::fmudoc::index_html;
+use super::modeldesc::model_description;
+use super::output::{WriteError, write_atomic, write_error};
 
 /// Writes every FMU of the registry ([`FMUS`]: the two actuators, the controller and the reference
 /// source of the closed-loop systems) into `out`, binary by binary.
-pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, ExportError> {
+pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     let sources = Sources { actuator, design };
     let mut paths = Vec::new();
@@ -76,11 +31,11 @@ pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Re
 }
 
 /// One FMU, with the resource its binary reads, written atomically ([`write_atomic`]).
-fn write_fmu(entry: &Entry, sources: &Sources, so: &Path, out: &Path) -> Result<PathBuf, ExportError> {
+fn write_fmu(entry: &Entry, sources: &Sources, so: &Path, out: &Path) -> Result<PathBuf, WriteError> {
     let info = (entry.info)(sources);
     let path = out.join(format!("{}.fmu", info.model_identifier));
     let binary = std::fs::read(so).map_err(write_error(so))?;
-    let (xml, doc) = (model_description(&info), crate::fmudoc::index_html(&info, entry.equations));
+    let (xml, doc) = (model_description(&info), index_html(&info, entry.equations));
     let resource = entry.resource.zip((entry.resource_text)(sources));
     write_atomic(&path, |file| {
         let mut zip = zip::ZipWriter::new(file);
@@ -103,7 +58,7 @@ fn write_fmu(entry: &Entry, sources: &Sources, so: &Path, out: &Path) -> Result<
 
 /// The release shared library of `binary`: built with cargo when this program runs from its
 /// workspace (so the FMU never carries a stale binary), else taken from beside the program.
-fn binary(binary: Binary) -> Result<PathBuf, ExportError> {
+fn binary(binary: Binary) -> Result<PathBuf, WriteError> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let (crate_name, file_name) = (binary.package(), binary.file_name());
     if workspace.join("Cargo.toml").exists() {
@@ -112,9 +67,9 @@ fn binary(binary: Binary) -> Result<PathBuf, ExportError> {
             .args(["build", "--release", "-q", "-p", crate_name])
             .current_dir(&workspace)
             .status()
-            .map_err(|e| ExportError::Binaries(format!("cannot run cargo to build {crate_name}: {e}")))?;
+            .map_err(|e| WriteError::Binaries(format!("cannot run cargo to build {crate_name}: {e}")))?;
         if !status.success() {
-            return Err(ExportError::Binaries(format!("`cargo build --release -p {crate_name}` failed")));
+            return Err(WriteError::Binaries(format!("`cargo build --release -p {crate_name}` failed")));
         }
         let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| workspace.join("target"), PathBuf::from);
         return Ok(target.join("release").join(&file_name));
@@ -122,7 +77,7 @@ fn binary(binary: Binary) -> Result<PathBuf, ExportError> {
     let beside = std::env::current_exe().ok().and_then(|e| e.parent().map(|d| d.join(&file_name)));
     match beside {
         Some(p) if p.exists() => Ok(p),
-        _ => Err(ExportError::Binaries(format!(
+        _ => Err(WriteError::Binaries(format!(
             "{file_name} is not beside the qft program; build it with `cargo build --release -p {crate_name}`"
         ))),
     }
