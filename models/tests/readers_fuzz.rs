@@ -487,16 +487,20 @@ fn the_plant_model_of_the_fuzzer_is_the_paper_file() {
     assert_eq!(UncertaintyBox::from_toml_str(&PlantDoc::paper().render()).unwrap(), UncertaintyBox::paper());
 }
 
-/// (a) Arbitrary text: Unicode strings, lossy byte soups, TOML-alphabet soups.
-#[test]
-fn plant_reader_survives_arbitrary_text() {
-    let soup = "[\\[\\]a-zA-Z0-9_=\"'.,{}# \n\t+\\-:]{0,300}";
-    let strategy = prop_oneof![
+/// Arbitrary text: Unicode strings, lossy byte soups, and soups of a reader's alphabet (`soup`,
+/// a regex).
+fn arbitrary_text(soup: &'static str) -> impl Strategy<Value = String> {
+    prop_oneof![
         any::<String>(),
         prop::collection::vec(any::<u8>(), 0..400).prop_map(|b| String::from_utf8_lossy(&b).into_owned()),
         soup,
-    ];
-    fuzz(20_000, strategy, |text| check_plant(&text).map(|_| ()));
+    ]
+}
+
+/// (a) Arbitrary text: Unicode strings, lossy byte soups, TOML-alphabet soups.
+#[test]
+fn plant_reader_survives_arbitrary_text() {
+    fuzz(20_000, arbitrary_text("[\\[\\]a-zA-Z0-9_=\"'.,{}# \n\t+\\-:]{0,300}"), |text| check_plant(&text).map(|_| ()));
 }
 
 /// (a) The valid file cut short, or with random text spliced in at a random place.
@@ -1088,13 +1092,7 @@ fn design_reader_checks_transfer_functions_and_specs() {
 /// (a) Arbitrary text and the design file cut or spliced.
 #[test]
 fn design_reader_survives_arbitrary_text() {
-    let soup = "[\\[\\]{}\":,0-9.eE+\\- a-z\n\\\\]{0,300}";
-    let strategy = prop_oneof![
-        any::<String>(),
-        prop::collection::vec(any::<u8>(), 0..400).prop_map(|b| String::from_utf8_lossy(&b).into_owned()),
-        soup,
-    ];
-    fuzz(20_000, strategy, |text| check_design(&text).map(|_| ()));
+    fuzz(20_000, arbitrary_text("[\\[\\]{}\":,0-9.eE+\\- a-z\n\\\\]{0,300}"), |text| check_design(&text).map(|_| ()));
     let strategy = (any::<Index>(), any::<Index>(), "[\\[\\]{}\":,0-9.eE+\\- a-z\n\\\\]{0,12}");
     fuzz(10_000, strategy, |(at, cut, insert)| {
         let text = Design::paper().to_json();

@@ -148,12 +148,16 @@ fn main() {
     const TRANSIENT: usize = 20;
     let seconds = 5usize;
     let (f, x) = (nonlinear.vr("F").unwrap(), nonlinear.vr("x").unwrap());
+    let at_half_a_volt = || {
+        let mut p = nonlinear.instantiate("bench-nonlinear", false).unwrap();
+        p.initialize(0.0, None).unwrap();
+        p.set(&[nonlinear.vr("V").unwrap()], &[0.5]).unwrap();
+        p
+    };
     let mut open_end = (0.0, 0.0, 0.0);
     let open: Vec<f64> = (0..runs)
         .map(|_| {
-            let mut p = nonlinear.instantiate("bench-nonlinear", false).unwrap();
-            p.initialize(0.0, None).unwrap();
-            p.set(&[nonlinear.vr("V").unwrap()], &[0.5]).unwrap();
+            let mut p = at_half_a_volt();
             let mut t = 0.0;
             time_steps(&mut p, &mut t, TRANSIENT * 1000); // the transient, not timed
             let after_transient = p.get(f).unwrap();
@@ -164,9 +168,7 @@ fn main() {
         .collect();
     let transient: Vec<f64> = (0..runs)
         .map(|_| {
-            let mut p = nonlinear.instantiate("bench-nonlinear", false).unwrap();
-            p.initialize(0.0, None).unwrap();
-            p.set(&[nonlinear.vr("V").unwrap()], &[0.5]).unwrap();
+            let mut p = at_half_a_volt();
             let mut t = 0.0;
             time_steps(&mut p, &mut t, TRANSIENT * 1000) * 1000.0
         })

@@ -14,9 +14,6 @@ that starts with "LIBCOSIM_RESULT " (libcosim writes its own log lines on stdout
 failure is a message on stderr and exit status 1.
 """
 
-import argparse
-import json
-import math
 import sys
 import time
 
@@ -25,13 +22,13 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 from libcosimpy.CosimSlave import CosimLocalSlave
 
+import cosim_scripts
+
 NS = 1_000_000_000  # libcosim's time unit is the nanosecond
-MARKER = "LIBCOSIM_RESULT "  # starts the line with the JSON result
 
 
 def fail(message):
-    print(f"fmu_cosim_libcosim: {message}", file=sys.stderr)
-    sys.exit(1)
+    cosim_scripts.fail("fmu_cosim_libcosim", message)
 
 
 def value_references(execution, index):
@@ -39,13 +36,7 @@ def value_references(execution, index):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("controller")
-    ap.add_argument("plant")
-    ap.add_argument("--amplitude", type=float, default=1000.0)
-    ap.add_argument("--t-end", type=float, default=3.0)
-    ap.add_argument("--dt", type=float, default=1e-3)
-    a = ap.parse_args(argv)
+    a = cosim_scripts.closed_loop_parser(__doc__.splitlines()[0]).parse_args(argv)
 
     # libcosim logs on stdout; warnings and errors stay visible, the JSON is on its own line.
     log_output_level(CosimLogLevel.WARNING)
@@ -87,10 +78,7 @@ def main(argv=None):
         for key, value in (("F", f), ("u", u), ("V", v), ("y", y)):
             out[key].append(value)
     out["wall_s"] = time.perf_counter() - start
-    bad = [key for key in ("F", "u") if not all(math.isfinite(x) for x in out[key])]
-    if bad:
-        fail(f"non-finite values in {bad}")
-    print(MARKER + json.dumps(out), flush=True)
+    cosim_scripts.emit("fmu_cosim_libcosim", out, ("F", "u"))
     return 0
 
 

@@ -15,7 +15,6 @@ Run as a script it prints the closed-loop force trace as JSON:
     python fmu_loop.py QftController.fmu ActuatorLinear.fmu [--amplitude 1000] [--t-end 3] [--dt 1e-3]
 """
 
-import argparse
 import atexit
 import json
 import math
@@ -35,6 +34,8 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 from fmpy.logging import addLoggerProxy
+
+import cosim_scripts
 
 FMI2_OK, FMI2_WARNING, FMI2_DISCARD, FMI2_ERROR, FMI2_FATAL = range(5)
 
@@ -196,12 +197,7 @@ def closed_loop(controller_fmu, plant_fmu, amplitude=1000.0, t_end=3.0, dt=1e-3,
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("controller")
-    ap.add_argument("plant")
-    ap.add_argument("--amplitude", type=float, default=1000.0)
-    ap.add_argument("--t-end", type=float, default=3.0)
-    ap.add_argument("--dt", type=float, default=1e-3)
+    ap = cosim_scripts.closed_loop_parser(__doc__.splitlines()[0])
     ap.add_argument("--jacobi", action="store_true", help="read u before setting y (as libcosim)")
     a = ap.parse_args(argv)
     t, f, _, wall = closed_loop(a.controller, a.plant, a.amplitude, a.t_end, a.dt, a.jacobi)

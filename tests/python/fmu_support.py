@@ -70,31 +70,39 @@ def run_qft(*args, timeout=TIMEOUT):
     return subprocess.run([str(qft_path()), *map(str, args)], capture_output=True, text=True, timeout=timeout)
 
 
+def export_once(tmp_path_factory, what):
+    """`qft export <what> --out DIR` run once per session (a failure too: every test that needs
+    it then fails with the program's message): DIR."""
+    key = ("export", what)
+    if key not in _cache:
+        out = tmp_path_factory.mktemp(what)
+        p = run_qft("export", what, "--out", out)
+        ok = p.returncode == 0
+        _cache[key] = out if ok else f"`qft export {what} --out {out}` exited {p.returncode}:\n{p.stderr}{p.stdout}"
+    if isinstance(_cache[key], str):
+        pytest.fail(_cache[key], pytrace=False)
+    return _cache[key]
+
+
 def exported(tmp_path_factory):
     """`qft export fmu --out DIR` run once per session: {name: path of name.fmu}."""
-    if "fmus" not in _cache:
-        out = tmp_path_factory.mktemp("fmus")
-        p = run_qft("export", "fmu", "--out", out)
-        if p.returncode != 0:
-            _cache["fmus"] = f"`qft export fmu --out {out}` exited {p.returncode}:\n{p.stderr}{p.stdout}"
-        else:
-            missing = [n for n in ALL_FMU_NAMES if not (out / f"{n}.fmu").is_file()]
-            if missing:
-                listing = sorted(x.name for x in out.iterdir())
-                _cache["fmus"] = f"`qft export fmu --out {out}` wrote no {missing}; the folder holds {listing}"
-            else:
-                _cache["fmus"] = {n: out / f"{n}.fmu" for n in ALL_FMU_NAMES}
-    if isinstance(_cache["fmus"], str):
-        pytest.fail(_cache["fmus"], pytrace=False)
-    return _cache["fmus"]
+    out = export_once(tmp_path_factory, "fmu")
+    missing = [n for n in ALL_FMU_NAMES if not (out / f"{n}.fmu").is_file()]
+    if missing:
+        listing = sorted(x.name for x in out.iterdir())
+        pytest.fail(f"`qft export fmu --out {out}` wrote no {missing}; the folder holds {listing}", pytrace=False)
+    return {n: out / f"{n}.fmu" for n in ALL_FMU_NAMES}
 
 
-def rust_step(amplitude=1000.0, t_end=3.0, dt=1e-3, design=None, plant=None):
+def rust_step(amplitude=1000.0, t_end=3.0, dt=1e-3, design=None, plant=None, nonlinear=False):
     """`qft step --json`: the continuous closed loop F(s)T(s) sampled every dt, as (t, F);
-    `design` and `plant` are files for --design and --plant (default: the paper's)."""
-    key = ("step", amplitude, t_end, dt, str(design), str(plant))
+    `design` and `plant` are files for --design and --plant (default: the paper's); `nonlinear`
+    runs the compensator with the nonlinear actuator instead (`--nonlinear`)."""
+    key = ("step", amplitude, t_end, dt, str(design), str(plant), nonlinear)
     if key not in _cache:
         args = ["step", "--json", "--amplitude", amplitude, "--t-end", t_end, "--dt", dt]
+        if nonlinear:
+            args.append("--nonlinear")
         if design is not None:
             args += ["--design", design]
         if plant is not None:

@@ -13,8 +13,6 @@ Any failure is a message on stderr and exit status 1.
 """
 
 import argparse
-import json
-import math
 import sys
 import time
 
@@ -22,13 +20,13 @@ from libcosimpy.CosimExecution import CosimExecution
 from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
 from libcosimpy.CosimObserver import CosimObserver
 
+import cosim_scripts
+
 NS = 1_000_000_000  # libcosim's time unit is the nanosecond
-MARKER = "LIBCOSIM_RESULT "
 
 
 def fail(message):
-    print(f"ssp_libcosim: {message}", file=sys.stderr)
-    sys.exit(1)
+    cosim_scripts.fail("ssp_libcosim", message)
 
 
 def main(argv=None):
@@ -65,10 +63,7 @@ def main(argv=None):
             (value,) = observer.last_real_values(index[name], [refs[name][key]])
             out[key].append(value)
     out["wall_s"] = time.perf_counter() - start
-    bad = [key for key in ("F", "u", "r") if not all(math.isfinite(x) for x in out[key])]
-    if bad:
-        fail(f"non-finite values in {bad}")
-    print(MARKER + json.dumps(out), flush=True)
+    cosim_scripts.emit("ssp_libcosim", out, ("F", "u", "r"))
     return 0
 
 

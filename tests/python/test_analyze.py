@@ -7,16 +7,14 @@ $QFT_BIN or else <repo>/target/release/qft. A missing binary is a test failure, 
 
 import json
 import math
-import os
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+import fmu_support as fs
 import numpy_analysis as na
 
-REPO = Path(__file__).resolve().parents[2]
 TIMEOUT = 900  # seconds per run of the program
 
 PER_FREQUENCY = ("cl_max_db", "cl_min_db", "spread_db", "allowed_db", "pf_max_db", "pf_min_db")
@@ -35,14 +33,7 @@ ALLOWED_NAMES = ("ke", "Ks", "Kp", "C", "d", "ma", "Ai", "Ao", "ksp", "tau")
 
 @pytest.fixture(scope="session")
 def qft():
-    path = Path(os.environ.get("QFT_BIN") or REPO / "target" / "release" / "qft")
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        pytest.fail(
-            f"the qft program was not found at {path}: run `cargo build --release -p exporter` "
-            "first (or set QFT_BIN to the binary)",
-            pytrace=False,
-        )
-    return path
+    return fs.qft_path()
 
 
 def run(qft, *args):

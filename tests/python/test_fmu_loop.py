@@ -7,7 +7,6 @@ step 1 ms, 3 s; at each communication point the controller gets r and y = plant.
 at once (it has direct feedthrough), the plant gets V = u, and both step.
 """
 
-import json
 import math
 import subprocess
 import sys
@@ -15,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 
+import cosim_scripts
 import fmu_support as fs
 import ssp_inputs
 
@@ -58,12 +58,11 @@ def libcosim_trace(fmus, plant="ActuatorLinear", amplitude=STEP):
     args = [sys.executable, str(script), str(fmus["QftController"]), str(fmus[plant]),
             "--amplitude", str(amplitude), "--t-end", str(T_END), "--dt", str(DT)]
     p = subprocess.run(args, capture_output=True, text=True, timeout=600)
-    lines = [line for line in p.stdout.splitlines() if line.startswith("LIBCOSIM_RESULT ")]
+    lines = cosim_scripts.results(p.stdout)
     assert p.returncode == 0 and len(lines) == 1, (
         f"{' '.join(args)} exited {p.returncode} (negative: killed by that signal):\n{p.stdout[-4000:]}\n{p.stderr[-4000:]}"
     )
-    out = json.loads(lines[0][len("LIBCOSIM_RESULT "):])
-    return out, p.stdout
+    return lines[0], p.stdout
 
 
 def test_libcosim_closed_loop(loop, fmus):

@@ -18,19 +18,10 @@ STEP = 1000.0
 T_END = 3.0
 DT = 1e-3
 
-_cache = {}
-
-
 @pytest.fixture(scope="session")
 def package(tmp_path_factory):
     """`qft export modelica --out DIR` once: DIR/HydraulicQft/package.mo."""
-    if "package" not in _cache:
-        out = tmp_path_factory.mktemp("modelica")
-        p = fs.run_qft("export", "modelica", "--out", out)
-        assert p.returncode == 0, f"qft export modelica exited {p.returncode}:\n{p.stderr}{p.stdout}"
-        _cache["out"] = out
-        _cache["package"] = out / PACKAGE / "package.mo"
-    return _cache["package"]
+    return fs.export_once(tmp_path_factory, "modelica") / PACKAGE / "package.mo"
 
 
 def load(package, model):
@@ -52,14 +43,8 @@ def simulate(package, model, **kwargs):
 
 
 def rust(nonlinear=False):
-    key = ("rust", nonlinear)
-    if key not in _cache:
-        args = ["step", "--json", "--amplitude", STEP, "--t-end", T_END, "--dt", DT] + (["--nonlinear"] if nonlinear else [])
-        p = fs.run_qft(*args)
-        assert p.returncode == 0, f"qft {' '.join(map(str, args))} exited {p.returncode}:\n{p.stderr}"
-        out = json.loads(p.stdout)
-        _cache[key] = (np.array(out["t"]), np.array(out["F"]))
-    return _cache[key]
+    t, f = fs.rust_step(STEP, T_END, DT, nonlinear=nonlinear)
+    return np.array(t), np.array(f)
 
 
 def on_grid(t, values, grid):
@@ -69,7 +54,7 @@ def on_grid(t, values, grid):
 
 
 def test_the_package_is_one_self_contained_tree(package):
-    out = _cache["out"]
+    out = package.parent.parent
     assert sorted(p.name for p in out.iterdir()) == [PACKAGE], sorted(out.iterdir())
     assert sorted(p.name for p in package.parent.iterdir()) == ["package.mo", "package.order"]
     text = package.read_text()

@@ -20,6 +20,7 @@ import zipfile
 import numpy as np
 import pytest
 
+import cosim_scripts
 import fmu_support as fs
 
 STEP = 1000.0
@@ -35,19 +36,11 @@ PLANT_FMU = {"ClosedLoop": "resources/ActuatorLinear.fmu", "ClosedLoopNonlinear"
 CONNECTIONS = {("reference", "r", "controller", "r"), ("controller", "u", "plant", "V"), ("plant", "F", "controller", "y")}
 SSD = "SystemStructure.ssd"
 
-_cache = {}
-
-
 @pytest.fixture(scope="session")
 def ssps(tmp_path_factory):
     """`qft export ssp --out DIR` once: {"ClosedLoop": path, "ClosedLoopNonlinear": path}."""
-    if "ssps" not in _cache:
-        out = tmp_path_factory.mktemp("ssp")
-        p = fs.run_qft("export", "ssp", "--out", out)
-        assert p.returncode == 0, f"qft export ssp exited {p.returncode}:\n{p.stderr}{p.stdout}"
-        _cache["ssps"] = {name: out / f"{name}.ssp" for name in PLANT_FMU}
-        _cache["out"] = out
-    return _cache["ssps"]
+    out = fs.export_once(tmp_path_factory, "ssp")
+    return {name: out / f"{name}.ssp" for name in PLANT_FMU}
 
 
 def unpacked(ssp, tmp_path):
@@ -59,14 +52,8 @@ def unpacked(ssp, tmp_path):
 
 def rust(nonlinear=False):
     """`qft step --json` (or `--nonlinear`): samples at 0, dt, ..., 3 s."""
-    key = ("rust", nonlinear)
-    if key not in _cache:
-        args = ["step", "--json", "--amplitude", STEP, "--t-end", T_END, "--dt", DT] + (["--nonlinear"] if nonlinear else [])
-        p = fs.run_qft(*args)
-        assert p.returncode == 0, f"qft {' '.join(map(str, args))} exited {p.returncode}:\n{p.stderr}"
-        out = json.loads(p.stdout)
-        _cache[key] = (np.array(out["t"]), np.array(out["F"]))
-    return _cache[key]
+    t, f = fs.rust_step(STEP, T_END, DT, nonlinear=nonlinear)
+    return np.array(t), np.array(f)
 
 
 def fmpy_run(ssp, step_size=DT):
@@ -85,9 +72,9 @@ def libcosim_run(ssp, dt=DT):
     )
     log = p.stdout + p.stderr
     assert p.returncode == 0, f"libcosim run of {ssp.name} exited {p.returncode}:\n{log[-4000:]}"
-    lines = [line for line in p.stdout.splitlines() if line.startswith("LIBCOSIM_RESULT ")]
+    lines = cosim_scripts.results(p.stdout)
     assert lines, f"no result line from ssp_libcosim.py:\n{log[-4000:]}"
-    out = json.loads(lines[-1][len("LIBCOSIM_RESULT "):])
+    out = lines[-1]
     return {k: np.array(v) if isinstance(v, list) else v for k, v in out.items()}, log
 
 
@@ -107,7 +94,8 @@ def test_archives_hold_the_ssd_and_the_four_fmus(ssps):
             ), names
             assert not any(n.startswith("./") or n.startswith("/") for n in names)
             assert z.testzip() is None, f"{ssp.name} has a corrupt entry"
-    leftovers = sorted(p.name for p in _cache["out"].iterdir() if p.suffix != ".ssp")
+    out = next(iter(ssps.values())).parent
+    leftovers = sorted(p.name for p in out.iterdir() if p.suffix != ".ssp")
     assert leftovers == [], f"the export left {leftovers} in the output folder"
 
 

@@ -94,33 +94,32 @@ fn the_papers_actuator_gets_a_design_that_meets_every_spec() {
 
 #[test]
 fn a_stiffer_environment_gets_a_design_that_meets_every_spec() {
-    let dir = scratch("stiff");
-    let plant = dir.join("stiff.toml");
-    std::fs::write(&plant, plant_with("ke", 200e3, 150e3, 250e3)).unwrap();
-    design_and_verify(&dir, Some(&plant), &[]);
-    std::fs::remove_dir_all(&dir).unwrap();
+    design_for_the_paper_with("stiff", "ke", 200e3, 150e3, 250e3);
 }
 
 #[test]
 fn a_stiffer_fluid_gets_a_design_that_meets_every_spec() {
     // Less trapped volume or a stiffer oil: C = V0/beta over 1e-11..2e-11 m^3/Pa instead of 3e-11.
-    let dir = scratch("fluid");
-    let plant = dir.join("fluid.toml");
-    std::fs::write(&plant, plant_with("C", 1.5e-11, 1e-11, 2e-11)).unwrap();
-    design_and_verify(&dir, Some(&plant), &[]);
-    std::fs::remove_dir_all(&dir).unwrap();
+    design_for_the_paper_with("fluid", "C", 1.5e-11, 1e-11, 2e-11);
 }
 
 #[test]
 fn a_wider_valve_gain_uncertainty_gets_a_design_with_a_smaller_prefilter_reserve() {
     // ksp 0.00105..0.00135 m/V (+-12.5%, the paper's +-8.3%): the loop cannot be shaped while
     // leaving the prefilter 20% of the allowed spread, but can with 10%.
-    let dir = scratch("valve");
-    let plant = dir.join("valve.toml");
-    std::fs::write(&plant, plant_with("ksp", 0.0012, 0.00105, 0.00135)).unwrap();
-    let (summary, _) = design_and_verify(&dir, Some(&plant), &[]);
+    let summary = design_for_the_paper_with("valve", "ksp", 0.0012, 0.00105, 0.00135);
     assert_eq!(summary["reserve"], 0.1, "{summary}");
+}
+
+/// Designs for the paper's actuator with `param`'s table replaced (in a scratch folder `name`,
+/// removed afterwards) and verifies the design ([`design_and_verify`]); returns the summary.
+fn design_for_the_paper_with(name: &str, param: &str, nominal: f64, min: f64, max: f64) -> serde_json::Value {
+    let dir = scratch(name);
+    let plant = dir.join(format!("{name}.toml"));
+    std::fs::write(&plant, plant_with(param, nominal, min, max)).unwrap();
+    let (summary, _) = design_and_verify(&dir, Some(&plant), &[]);
     std::fs::remove_dir_all(&dir).unwrap();
+    summary
 }
 
 /// Runs `qft` expecting exit status `code`, one message line containing every one of `needles`,

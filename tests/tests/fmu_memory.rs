@@ -181,29 +181,21 @@ fn alternate_equals_alone(name: &str, input: &dyn Fn(usize, usize) -> Vec<f64>, 
     }
 }
 
+/// The voltage of actuator instance `i` at step `k` (1 ms steps): instance 0 a sine, instance 1
+/// a step then a ramp.
+fn sine_or_ramp_voltage(i: usize, k: usize) -> Vec<f64> {
+    let t = k as f64 * 1e-3;
+    vec![if i == 0 { 0.4 * (20.0 * t).sin() } else { 0.2 + 0.5 * t }]
+}
+
 #[test]
 fn two_actuator_linear_instances_stepped_alternately_equal_each_alone() {
-    // Instance 0: a sine; instance 1: a step then a ramp.
-    alternate_equals_alone(
-        "ActuatorLinear",
-        &|i, k| {
-            let t = k as f64 * 1e-3;
-            vec![if i == 0 { 0.4 * (20.0 * t).sin() } else { 0.2 + 0.5 * t }]
-        },
-        &no_parameters,
-    );
+    alternate_equals_alone("ActuatorLinear", &sine_or_ramp_voltage, &no_parameters);
 }
 
 #[test]
 fn two_actuator_nonlinear_instances_stepped_alternately_equal_each_alone() {
-    alternate_equals_alone(
-        "ActuatorNonlinear",
-        &|i, k| {
-            let t = k as f64 * 1e-3;
-            vec![if i == 0 { 0.4 * (20.0 * t).sin() } else { 0.2 + 0.5 * t }]
-        },
-        &no_parameters,
-    );
+    alternate_equals_alone("ActuatorNonlinear", &sine_or_ramp_voltage, &no_parameters);
 }
 
 #[test]
