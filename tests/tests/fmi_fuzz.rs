@@ -27,12 +27,11 @@
 //!   step the model fails (it diverged) enters the Error state. The oracle checks that policy too.
 //!
 //! CI runs a fixed seed and [`CASES`] sequences per FMU (well under a minute in release). For a
-//! long run set `QFT_FUZZ_SECONDS`; each FMU's test then runs that long (all four at once with
-//! `--test-threads=4`) and prints its counts of call sequences and FMI calls:
+//! long run set `QFT_FUZZ_SECONDS`; each FMU (every one of the registry, each in its own thread)
+//! is then fuzzed that long, and its counts of call sequences and FMI calls are printed:
 //!
 //! ```sh
-//! QFT_FUZZ_SECONDS=600 \
-//!     cargo test --release -p e2e --test fmi_fuzz -- --nocapture --test-threads=4
+//! QFT_FUZZ_SECONDS=600 cargo test --release -p e2e --test fmi_fuzz -- --nocapture
 //! ```
 
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
@@ -1470,24 +1469,14 @@ fn fuzz(name: &'static str) {
     assert!(s.in_state[St::StepComplete as usize] > 0 && s.in_state[St::Terminated as usize] > 0, "{name}: {s:?}");
 }
 
+/// Every FMU of the registry ([`ALL_FMUS`]), each in a thread of its own.
 #[test]
-fn fuzz_actuator_linear() {
-    fuzz("ActuatorLinear");
-}
-
-#[test]
-fn fuzz_actuator_nonlinear() {
-    fuzz("ActuatorNonlinear");
-}
-
-#[test]
-fn fuzz_qft_controller() {
-    fuzz("QftController");
-}
-
-#[test]
-fn fuzz_force_reference() {
-    fuzz("ForceReference");
+fn fuzz_every_fmu() {
+    std::thread::scope(|s| {
+        for name in ALL_FMUS {
+            s.spawn(move || fuzz(name));
+        }
+    });
 }
 
 /// The oracle's table is the standard's: spot checks against FMI 2.0.x section 4.2.4.
