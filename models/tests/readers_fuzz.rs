@@ -812,14 +812,9 @@ fn render_json(v: &serde_json::Value, path: &mut Vec<Seg>, at: &[Seg], edit: &Js
     }
     match v {
         serde_json::Value::Object(map) => {
-            out.push_str("{\n");
             let mut items = Vec::new();
             for (k, child) in map {
-                path.push(Seg::Key(k.clone()));
-                let target = path.as_slice() == at;
-                let mut value = String::new();
-                render_json(child, path, at, edit, &mut value);
-                path.pop();
+                let (target, value) = render_child(child, Seg::Key(k.clone()), path, at, edit);
                 match (target, edit) {
                     (true, JsonEdit::Delete) => {}
                     (true, JsonEdit::Duplicate) => {
@@ -834,18 +829,12 @@ fn render_json(v: &serde_json::Value, path: &mut Vec<Seg>, at: &[Seg], edit: &Js
                     _ => items.push(format!("\"{k}\": {value}")),
                 }
             }
-            out.push_str(&items.join(",\n"));
-            out.push_str("\n}");
+            out.push_str(&format!("{{\n{}\n}}", items.join(",\n")));
         }
         serde_json::Value::Array(list) => {
-            out.push_str("[\n");
             let mut items = Vec::new();
             for (i, child) in list.iter().enumerate() {
-                path.push(Seg::Idx(i));
-                let target = path.as_slice() == at;
-                let mut value = String::new();
-                render_json(child, path, at, edit, &mut value);
-                path.pop();
+                let (target, value) = render_child(child, Seg::Idx(i), path, at, edit);
                 match (target, edit) {
                     (true, JsonEdit::Delete) => {}
                     (true, JsonEdit::Duplicate) => {
@@ -855,11 +844,26 @@ fn render_json(v: &serde_json::Value, path: &mut Vec<Seg>, at: &[Seg], edit: &Js
                     _ => items.push(value),
                 }
             }
-            out.push_str(&items.join(",\n"));
-            out.push_str("\n]");
+            out.push_str(&format!("[\n{}\n]", items.join(",\n")));
         }
         other => out.push_str(&other.to_string()),
     }
+}
+
+/// Renders the member `child` at `seg` below `path`: whether it is the edit's target, and its text.
+fn render_child(
+    child: &serde_json::Value,
+    seg: Seg,
+    path: &mut Vec<Seg>,
+    at: &[Seg],
+    edit: &JsonEdit,
+) -> (bool, String) {
+    path.push(seg);
+    let target = path.as_slice() == at;
+    let mut value = String::new();
+    render_json(child, path, at, edit, &mut value);
+    path.pop();
+    (target, value)
 }
 
 fn paper_json() -> serde_json::Value {
