@@ -16,18 +16,24 @@ use super::modeldesc::model_description;
 use super::output::{WriteError, write_atomic, write_error};
 
 /// Writes every FMU of the registry ([`FMUS`]: the two actuators, the controller and the reference
-/// source of the closed-loop systems) into `out`, binary by binary.
+/// source of the closed-loop systems) into `out`, in the registry's order.
 pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
+    // Every binary first, so that a failed build leaves no FMU written.
+    let libraries: Vec<(Binary, PathBuf)> =
+        Binary::ALL.iter().map(|&b| binary(b).map(|so| (b, so))).collect::<Result<_, _>>()?;
     let sources = Sources { actuator, design };
-    let mut paths = Vec::new();
-    for b in Binary::ALL {
-        let so = binary(b)?;
-        for entry in FMUS.iter().filter(|e| e.binary == b) {
-            paths.push(write_fmu(entry, &sources, &so, out)?);
-        }
-    }
-    Ok(paths)
+    FMUS.iter()
+        .map(|entry| {
+            let (_, so) = libraries.iter().find(|(b, _)| *b == entry.binary).ok_or_else(|| {
+                WriteError::Binaries(format!(
+                    "{}: its binary {:?} is not among those built",
+                    entry.identifier, entry.binary
+                ))
+            })?;
+            write_fmu(entry, &sources, so, out)
+        })
+        .collect()
 }
 
 /// One FMU, with the resource its binary reads, written atomically ([`write_atomic`]).

@@ -2,8 +2,6 @@
 //! the binary that carries it, what it is made from (the resource file), its documentation, how
 //! to build its description and a running instance.
 
-use std::path::Path;
-
 use crate::fmi2::info::ModelInfo;
 use crate::fmi2::instance::Model;
 use crate::plant::UncertaintyBox;
@@ -49,21 +47,12 @@ pub struct Sources<'a> {
 pub trait Source: Sized + 'static {
     /// The file under `resources/`; `None` for a model made from nothing.
     const FILE: Option<&'static str>;
-    /// Reads the file's text (ignored when [`Source::FILE`] is `None`).
+    /// Reads the file's text (empty when [`Source::FILE`] is `None`).
     fn parse(text: &str) -> Result<Self, String>;
     /// The file's text, as [`Source::parse`] reads it.
     fn text(&self) -> String;
     /// This export's value.
     fn of<'a>(sources: &Sources<'a>) -> &'a Self;
-
-    /// Reads it from the unpacked FMU's resource folder.
-    fn load(resources: Option<&Path>) -> Result<Self, String> {
-        let Some(file) = Self::FILE else { return Self::parse("") };
-        let folder = resources.ok_or(format!("no resource location given; this FMU needs resources/{file}"))?;
-        let path = folder.join(file);
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        Self::parse(&text)
-    }
 }
 
 impl Source for UncertaintyBox {

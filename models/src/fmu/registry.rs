@@ -17,6 +17,9 @@ use crate::fmu::actuator_nonlinear::ActuatorNonlinear;
 use crate::fmu::force_reference::ForceReference;
 use crate::fmu::qft_controller::QftController;
 
+/// What instantiation makes: the model's description and a running instance of it.
+pub type Made = (ModelInfo, Box<dyn Model>);
+
 /// One row of the registry: a model with its generic parts made plain.
 pub struct Entry {
     pub identifier: &'static str,
@@ -29,8 +32,10 @@ pub struct Entry {
     pub info: fn(&Sources) -> ModelInfo,
     /// The text of [`Entry::resource`] for an export.
     pub resource_text: fn(&Sources) -> Option<String>,
-    /// The description and a fresh instance, from the unpacked FMU's resource folder.
-    pub instantiate: fn(Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String>,
+    /// From the text of [`Entry::resource`] (empty without one): the description and a fresh
+    /// instance if the description's GUID is `guid`, else `Ok(Err(its GUID))`; `Err` if the text
+    /// is not a valid resource.
+    pub instantiate: fn(&str, &str) -> Result<Result<Made, String>, String>,
 }
 
 impl Entry {
@@ -43,9 +48,13 @@ impl Entry {
             equations: M::EQUATIONS,
             info: |s| M::info(M::Source::of(s)),
             resource_text: |s| M::Source::FILE.map(|_| M::Source::of(s).text()),
-            instantiate: |resources| {
-                let source = M::Source::load(resources)?;
-                Ok((M::info(&source), Box::new(M::new(&source))))
+            instantiate: |text, guid| {
+                let source = M::Source::parse(text)?;
+                let info = M::info(&source);
+                if info.guid() != guid {
+                    return Ok(Err(info.guid()));
+                }
+                Ok(Ok((info, Box::new(M::new(&source)))))
             },
         }
     }
@@ -64,30 +73,61 @@ pub fn entry(identifier: &str) -> Option<&'static Entry> {
     FMUS.iter().find(|e| e.identifier == identifier)
 }
 
-/// The model of `binary` whose GUID is `guid`, built from the unpacked FMU's resources.
-fn instantiate(binary: Binary, guid: &str, resources: Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String> {
-    let mut tried = Vec::new();
-    for entry in FMUS.iter().filter(|e| e.binary == binary) {
-        match (entry.instantiate)(resources) {
-            Ok((info, model)) if info.guid() == guid => return Ok((info, model)),
-            Ok((info, _)) => tried.push(format!("{}'s {}", entry.identifier, info.guid())),
-            Err(e) => tried.push(format!("{} ({e})", entry.identifier)),
+/// The model of `binary` whose GUID is `guid`, built from the unpacked FMU's resources (each
+/// resource file read once). A GUID that is no model's for these resources means the
+/// description and the binary come from different exports; a resource that cannot be read or
+/// parsed is reported as itself.
+fn instantiate(binary: Binary, guid: &str, resources: Option<&Path>) -> Result<Made, String> {
+    let entries: Vec<&Entry> = FMUS.iter().filter(|e| e.binary == binary).collect();
+    let mut files: Vec<Option<&str>> = Vec::new();
+    for entry in &entries {
+        if !files.contains(&entry.resource) {
+            files.push(entry.resource);
         }
     }
-    Err(format!(
-        "GUID {guid} is none of {} for these resources: modelDescription.xml and the binary come from different \
-         exports",
-        tried.join(", ")
-    ))
+    let (mut others, mut unreadable) = (Vec::new(), Vec::new());
+    for file in files {
+        let text = match file.map_or(Ok(String::new()), |f| read_resource(resources, f)) {
+            Ok(text) => text,
+            Err(e) => {
+                unreadable.push(e);
+                continue;
+            }
+        };
+        for entry in entries.iter().filter(|e| e.resource == file) {
+            match (entry.instantiate)(&text, guid) {
+                Ok(Ok(made)) => return Ok(made),
+                Ok(Err(theirs)) => others.push(format!("{}'s {theirs}", entry.identifier)),
+                Err(e) => unreadable.push(e),
+            }
+        }
+    }
+    unreadable.dedup();
+    let (others, unreadable) = (others.join(", "), unreadable.join("; "));
+    Err(match (others.is_empty(), unreadable.is_empty()) {
+        (_, true) => format!(
+            "GUID {guid} is none of {others} for these resources: modelDescription.xml and the binary come from \
+             different exports"
+        ),
+        (true, false) => unreadable,
+        (false, false) => format!("{unreadable} (and GUID {guid} is not {others})"),
+    })
 }
 
-/// The factory of the `fmu-plant` binary (see [`crate::fmi2::abi`]'s `Factory`).
-pub fn plant_factory(guid: &str, resources: Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String> {
+/// The text of `resources/<file>` of an unpacked FMU.
+fn read_resource(resources: Option<&Path>, file: &str) -> Result<String, String> {
+    let folder = resources.ok_or(format!("no resource location given; this FMU needs resources/{file}"))?;
+    let path = folder.join(file);
+    std::fs::read_to_string(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// The factory of the `fmu-plant` binary (the `Factory` of `fmi2::abi`, which `export_fmi2!` takes).
+pub fn plant_factory(guid: &str, resources: Option<&Path>) -> Result<Made, String> {
     instantiate(Binary::Plant, guid, resources)
 }
 
 /// The factory of the `fmu-controller` binary.
-pub fn controller_factory(guid: &str, resources: Option<&Path>) -> Result<(ModelInfo, Box<dyn Model>), String> {
+pub fn controller_factory(guid: &str, resources: Option<&Path>) -> Result<Made, String> {
     instantiate(Binary::Controller, guid, resources)
 }
 
@@ -135,6 +175,30 @@ mod tests {
             let refused = factory(other).err().expect("the other binary refuses the GUID");
             assert!(refused.contains("different exports"), "{refused}");
         }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_missing_or_bad_resource_is_named_as_such_not_as_a_foreign_guid() {
+        let (actuator, design) = sources();
+        let s = Sources { actuator: &actuator, design: &design };
+        let guid = |e: &Entry| (e.info)(&s).guid();
+        let [linear, _, controller, reference] = &FMUS;
+        let missing = plant_factory(&guid(linear), None).err().expect("no plant.toml, no model");
+        assert_eq!(missing, "no resource location given; this FMU needs resources/plant.toml");
+        // The reference source needs no resources, though its binary's other model does.
+        assert!(controller_factory(&guid(reference), None).is_ok());
+        let without_design = controller_factory(&guid(controller), None).err().expect("no design.json, no model");
+        assert!(
+            without_design.starts_with("no resource location given; this FMU needs resources/design.json")
+                && !without_design.contains("different exports"),
+            "{without_design}"
+        );
+        let dir = std::env::temp_dir().join(format!("qft-registry-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("plant.toml"), "[ke]\nnominal = 1\n").unwrap();
+        let bad = plant_factory(&guid(linear), Some(&dir)).err().expect("a bad plant.toml, no model");
+        assert!(bad.contains("ke") && !bad.contains("different exports") && !bad.contains(';'), "{bad}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
