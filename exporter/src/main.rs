@@ -39,7 +39,7 @@ enum Command {
 
 #[derive(Subcommand)]
 enum Export {
-    /// ActuatorLinear.fmu, ActuatorNonlinear.fmu, QftController.fmu, ForceReference.fmu (FMI 2.0 co-simulation).
+    /// Every FMU of the registry (the actuators, the controller, the reference source), FMI 2.0 co-simulation.
     Fmu(inputs::ExportArgs),
     /// report.html for a design: Nichols chart, bounds, closed-loop plots, margins, the paper reproduced.
     Report(inputs::ExportArgs),

@@ -9,9 +9,9 @@ use models::qft::engine::{Options, Timings, design};
 use models::qft::specs::Specs;
 
 fn main() {
-    let (actuator, specs, options) = (UncertaintyBox::paper(), Specs::paper(), Options::default());
+    let (uncertainty, specs, options) = (UncertaintyBox::paper(), Specs::paper(), Options::default());
     let runs: Vec<Timings> = (0..3)
-        .map(|_| design(&actuator, &specs, &options).expect("the paper's actuator has a design").timings)
+        .map(|_| design(&uncertainty, &specs, &options).expect("the paper's actuator has a design").timings)
         .collect();
     let best = runs.iter().min_by(|a, b| a.total().total_cmp(&b.total())).expect("three runs");
     println!("qft design: 59049 plants, 2000 dense frequencies, {} threads", rayon::current_num_threads());

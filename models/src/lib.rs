@@ -56,7 +56,7 @@
 //! - [`qft`]: specs, templates, bounds, loop shaping, prefilter fit, robust analysis, the design
 //!   engine, and the design file.
 //! - [`compensator`]: `u = sat(K (F r - y))` as it runs, continuous or sampled, with anti-windup.
-//! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the four models
+//! - [`fmi2`] and [`fmu`]: the FMI 2.0 co-simulation plumbing, written once, and the models
 //!   behind the FMUs with their registry.
 //! - [`step_info`]: overshoot, rise and settling time, steady-state error of a step response.
 //! - [`paper`]: the paper's published figures, the reference of the reproduction.

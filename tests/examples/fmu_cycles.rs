@@ -10,7 +10,7 @@
 //! `--leak-one` forgets one instance without `fmi2FreeInstance` at the end: the negative control
 //! that shows the valgrind check does see a leak.
 
-use e2e::host::{self, ERROR, Fmu};
+use e2e::host::{self, ERROR, Fmu, Stimulus, stimulus};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -40,16 +40,7 @@ fn main() {
 /// The cycles of the module documentation on one FMU; returns the sum of the outputs read.
 fn run(fmu: &Fmu, cycles: usize, steps: usize) -> f64 {
     let h = 1e-3;
-    // Plants: input V, output F. The controller: inputs r and y, output u. The reference
-    // source: no inputs, output r, a sine set by its parameters.
-    let vr = |name: &str| fmu.vr(name).unwrap();
-    let (inputs, output, parameters) = if fmu.has("V") {
-        (vec![vr("V")], vr("F"), (vec![], vec![]))
-    } else if fmu.has("y") {
-        (vec![vr("r"), vr("y")], vr("u"), (vec![], vec![]))
-    } else {
-        (vec![], vr("r"), (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![50.0, 20.0]))
-    };
+    let Stimulus { inputs, output, parameters, .. } = stimulus(fmu);
     let mut checksum = 0.0;
     for cycle in 0..cycles {
         assert!(fmu.instantiate_with("wrong-guid", "{00000000-0000-0000-0000-000000000000}", true).is_err());

@@ -1,5 +1,5 @@
-"""Shared pieces of the FMU tests (test_fmu*.py): finding the qft program, exporting the three
-FMUs once per test session, the Rust closed-loop reference, and failing (never skipping) when
+"""Shared pieces of the FMU tests (test_fmu*.py): finding the qft program, exporting the FMUs
+once per test session (and any other `qft export` once), the Rust closed-loop reference, and failing (never skipping) when
 a Python package of requirements.txt is missing.
 
 The program must be built beforehand (`cargo build --release -p exporter -p fmu-plant
@@ -87,10 +87,13 @@ def export_once(tmp_path_factory, what):
 def exported(tmp_path_factory):
     """`qft export fmu --out DIR` run once per session: {name: path of name.fmu}."""
     out = export_once(tmp_path_factory, "fmu")
-    missing = [n for n in ALL_FMU_NAMES if not (out / f"{n}.fmu").is_file()]
-    if missing:
-        listing = sorted(x.name for x in out.iterdir())
-        pytest.fail(f"`qft export fmu --out {out}` wrote no {missing}; the folder holds {listing}", pytrace=False)
+    written = sorted(x.stem for x in out.glob("*.fmu"))
+    if written != sorted(ALL_FMU_NAMES):
+        pytest.fail(
+            f"`qft export fmu --out {out}` wrote {written}; this suite knows {sorted(ALL_FMU_NAMES)}: "
+            "a new FMU of the registry goes into fmu_support.ALL_FMU_NAMES",
+            pytrace=False,
+        )
     return {n: out / f"{n}.fmu" for n in ALL_FMU_NAMES}
 
 

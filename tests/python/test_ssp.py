@@ -90,7 +90,7 @@ def test_archives_hold_the_ssd_and_the_four_fmus(ssps):
             names = z.namelist()
             assert names[0] == SSD, f"{ssp.name}: entries {names}"
             assert sorted(names[1:]) == sorted(
-                f"resources/{m}.fmu" for m in ("ActuatorLinear", "ActuatorNonlinear", "QftController", "ForceReference")
+                f"resources/{m}.fmu" for m in fs.ALL_FMU_NAMES
             ), names
             assert not any(n.startswith("./") or n.startswith("/") for n in names)
             assert z.testzip() is None, f"{ssp.name} has a corrupt entry"

@@ -53,3 +53,28 @@ fn page_size() -> u64 {
     let size = unsafe { sysconf(SC_PAGESIZE) };
     if size > 0 { size as u64 } else { 4096 }
 }
+
+/// What moves an FMU in the memory and life-cycle runs: its inputs with values that move it, the
+/// parameters set before initialization and the output to read. The plants: input `V`, output
+/// `F`; the controller: inputs `r` and `y`, output `u`; the reference source has no inputs: a
+/// sine on its step (set by its parameters), so its output `r` moves each step.
+pub struct Stimulus {
+    pub inputs: Vec<Vr>,
+    pub values: Vec<f64>,
+    pub parameters: (Vec<Vr>, Vec<f64>),
+    pub output: Vr,
+}
+
+/// The [`Stimulus`] of `fmu`, by the variables it has.
+pub fn stimulus(fmu: &Fmu) -> Stimulus {
+    let none = (vec![], vec![]);
+    let vr = |name: &str| fmu.vr(name).unwrap();
+    if fmu.has("V") {
+        Stimulus { inputs: vec![vr("V")], values: vec![0.5], parameters: none, output: vr("F") }
+    } else if fmu.has("y") {
+        Stimulus { inputs: vec![vr("r"), vr("y")], values: vec![1000.0, 200.0], parameters: none, output: vr("u") }
+    } else {
+        let parameters = (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![50.0, 20.0]);
+        Stimulus { inputs: vec![], values: vec![], parameters, output: vr("r") }
+    }
+}

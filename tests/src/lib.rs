@@ -69,18 +69,12 @@ pub const ALL_FMUS: [&str; REGISTRY.len()] = {
     names
 };
 
-/// The FMUs made from a plant or design file (each carries it under `resources/`): the closed
-/// loop's plants and controller, [`ALL_FMUS`] without the reference source.
-pub fn fmus_with_resources() -> impl Iterator<Item = &'static str> {
-    REGISTRY.iter().filter(|e| e.resource.is_some()).map(|e| e.identifier)
-}
-
 /// The cargo target folder: `CARGO_TARGET_DIR` if set, else `target/` in the workspace.
 pub fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root().join("target"))
 }
 
-/// A folder that holds the four FMUs (`<name>.fmu`, see [`ALL_FMUS`]) with the paper's design,
+/// A folder that holds every FMU (`<name>.fmu`, see [`ALL_FMUS`]) with the paper's design,
 /// written by `qft export fmu --out` once per test process into a fresh temporary folder (which
 /// builds the release cdylibs first, so the FMUs never carry a stale binary).
 pub fn fmu_dir() -> &'static Path {

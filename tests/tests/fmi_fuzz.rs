@@ -1,5 +1,5 @@
-//! Property-based fuzzing of the FMI 2.0 C ABI of the four exported FMUs (ActuatorLinear,
-//! ActuatorNonlinear, QftController, ForceReference), loaded as a tool loads them: `qft export
+//! Property-based fuzzing of the FMI 2.0 C ABI of every exported FMU (the registry's, today
+//! ActuatorLinear, ActuatorNonlinear, QftController, ForceReference), loaded as a tool loads them: `qft export
 //! fmu`, unpack, `dlopen` of `binaries/linux64/<id>.so` and every co-simulation function looked
 //! up by name (`exporter::host`, through `e2e::host`), the variables as its
 //! reading of `modelDescription.xml` gives them.

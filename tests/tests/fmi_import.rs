@@ -127,12 +127,13 @@ fn closed_loop() -> Vec<f64> {
 #[test]
 fn the_fmi_crate_reads_every_model_description() {
     // One FMU at a time, so that a refusal names the file and the attribute the crate rejects.
-    let refused: Vec<String> = e2e::fmus_with_resources()
+    let refused: Vec<String> = e2e::ALL_FMUS
+        .iter()
         .filter_map(|name| fmi::import::from_path::<Fmi2Import>(fmu_path(name)).err().map(|e| format!("{name}: {e}")))
         .collect();
     assert!(refused.is_empty(), "the fmi crate refuses:\n{}", refused.join("\n"));
     // And it read all of it: every variable, the GUID, the co-simulation identifier.
-    for name in e2e::fmus_with_resources() {
+    for name in e2e::ALL_FMUS {
         let import = import(name);
         let xml = std::fs::read_to_string(import.archive_path().join("modelDescription.xml")).expect("unpacked XML");
         let md = import.model_description();

@@ -1,7 +1,7 @@
 //! Memory and isolation of the exported FMUs, through the C ABI as a tool uses it (`dlopen` of the
 //! binary inside the unpacked FMU: `exporter::host`, through `e2e::host`):
 //!
-//! - 10,000 instance life cycles of each of the four FMUs leave the resident memory flat: less
+//! - 10,000 instance life cycles of each FMU of the registry leave the resident memory flat: less
 //!   than [`RSS_BOUND`] growth between cycle 100 and cycle 10,100;
 //! - two instances stepped alternately give bit for bit what each gives alone;
 //! - `fmu_cycles` (instantiate / set up / initialise / steps / FMU state get, serialize,
@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::{Mutex, OnceLock};
 
-use e2e::host::{self, Fmu, unpacked, unpacked_all};
+use e2e::host::{self, Fmu, Stimulus, stimulus, unpacked, unpacked_all};
 use e2e::{ALL_FMUS, cargo_build, target_dir};
 
 /// Allowed growth of the resident set over 10,000 cycles, after 100 warm-up cycles.
@@ -29,7 +29,7 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 
 /// One life cycle: instantiate, set parameters, set up, initialise, ten 1 ms steps with inputs,
 /// save, serialize, deserialize and free FMU states, terminate, free.
-fn cycle(fmu: &Fmu, io: &Io, k: usize) -> f64 {
+fn cycle(fmu: &Fmu, io: &Stimulus, k: usize) -> f64 {
     let (inputs, values, output) = (&io.inputs, &io.values, io.output);
     let mut instance = fmu.instantiate(&format!("cycle-{k}"), false).unwrap_or_else(|e| panic!("cycle {k}: {e}"));
     instance.set(&io.parameters.0, &io.parameters.1).unwrap();
@@ -47,35 +47,13 @@ fn cycle(fmu: &Fmu, io: &Io, k: usize) -> f64 {
     sum
 }
 
-/// Inputs with values that move the model, parameters set before initialization, the output.
-struct Io {
-    inputs: Vec<u32>,
-    values: Vec<f64>,
-    parameters: (Vec<u32>, Vec<f64>),
-    output: u32,
-}
-
-fn io(fmu: &Fmu) -> Io {
-    let none = (vec![], vec![]);
-    let vr = |name: &str| fmu.vr(name).unwrap();
-    if fmu.has("V") {
-        Io { inputs: vec![vr("V")], values: vec![0.5], parameters: none, output: vr("F") }
-    } else if fmu.has("y") {
-        Io { inputs: vec![vr("r"), vr("y")], values: vec![1000.0, 200.0], parameters: none, output: vr("u") }
-    } else {
-        // The reference source has no inputs: a sine on its step, so the output moves each step.
-        let parameters = (vec![vr("sine_amplitude"), vr("sine_frequency")], vec![50.0, 20.0]);
-        Io { inputs: vec![], values: vec![], parameters, output: vr("r") }
-    }
-}
-
 #[test]
 fn ten_thousand_life_cycles_keep_the_resident_memory_flat() {
     let _serial = serial();
     let mut failures = Vec::new();
     for (name, dir) in unpacked_all() {
         let fmu = Fmu::load(dir).unwrap();
-        let io = io(&fmu);
+        let io = stimulus(&fmu);
         let first = cycle(&fmu, &io, 0);
         for k in 1..WARM_UP {
             assert_eq!(cycle(&fmu, &io, k), first, "{name}: cycle {k} differs from cycle 0");
@@ -129,7 +107,7 @@ fn run_instances(
     input: &dyn Fn(usize, usize) -> Vec<f64>,
     parameters: Parameters,
 ) -> Vec<Vec<f64>> {
-    let Io { inputs, output, .. } = io(fmu);
+    let Stimulus { inputs, output, .. } = stimulus(fmu);
     let mut outputs = vec![Vec::with_capacity(steps); n];
     let step = |instance: &mut host::Instance, i: usize, k: usize, out: &mut Vec<f64>| {
         instance.set(&inputs, &input(i, k)).unwrap();

@@ -1,5 +1,5 @@
 //! Many instances at once from many threads (FMI 2.0 allows it unless
-//! `canBeInstantiatedOnlyOncePerProcess`; the FMUs keep no global state): for each of the four
+//! `canBeInstantiatedOnlyOncePerProcess`; the FMUs keep no global state): for each of the
 //! exported FMUs, [`THREADS`] instances stepped from as many threads at once, [`STEPS`] steps of
 //! 1 ms, each instance with its own inputs (a different amplitude per thread), give bit for bit
 //! the outputs of the same runs one after the other in one thread.

@@ -16,6 +16,7 @@ use models::qft::engine::{Options, design};
 use super::CommandError;
 use super::paper::reproduction_json;
 use crate::write::fmu::export_fmus;
+use crate::write::index::index_md;
 use crate::write::modelica::export_modelica;
 use crate::write::output::{Staged, WriteError, write_error};
 use crate::write::report::write_report;
@@ -46,9 +47,9 @@ fn write(path: &Path, text: &str) -> Result<(), WriteError> {
 }
 
 pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
-    let actuator = super::inputs::actuator(args.plant.as_deref())?;
+    let uncertainty = super::inputs::uncertainty(args.plant.as_deref())?;
     let staged = Staged::new(&args.out, "all")?;
-    let designed = build(&actuator, staged.path())?;
+    let designed = build(&uncertainty, staged.path())?;
     let outputs = outputs();
     staged.publish(&outputs.iter().map(String::as_str).collect::<Vec<_>>())?;
     println!("wrote {} (see {})", args.out.display(), args.out.join("index.md").display());
@@ -57,10 +58,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
 
 /// Writes every file into `dir`; `Ok(false)` when no design meets the specs (only the report
 /// is written then, saying which spec failed where).
-fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, WriteError> {
+fn build(uncertainty: &UncertaintyBox, dir: &Path) -> Result<bool, WriteError> {
     const STAGES: usize = 6;
     let outcome = stage(1, STAGES, "design (templates .. verify)", || {
-        design(actuator, &models::qft::specs::Specs::paper(), &Options::default())
+        design(uncertainty, &models::qft::specs::Specs::paper(), &Options::default())
     });
     let outcome = match outcome {
         Ok(o) => o,
@@ -69,17 +70,17 @@ fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, WriteError> {
             let reference = Design::paper();
             let failure = format!("{why}. The plots show the paper's design on this plant for reference.");
             stage(2, 2, "report.html", || {
-                write_report(&reference, actuator, Some(failure), &reproduction_json(), dir)
+                write_report(&reference, uncertainty, Some(failure), &reproduction_json(), dir)
             })?;
             return Ok(false);
         }
     };
     let d = &outcome.design;
     write(&dir.join("design.json"), &d.to_json())?;
-    let fmus = stage(2, STAGES, "FMUs", || export_fmus(d, actuator, dir))?;
-    stage(3, STAGES, "SSP systems", || write_ssps(d, actuator, &fmus, dir))?;
-    stage(4, STAGES, "Modelica package", || export_modelica(d, actuator, dir))?;
-    stage(5, STAGES, "report.html", || write_report(d, actuator, None, &reproduction_json(), dir))?;
+    let fmus = stage(2, STAGES, "FMUs", || export_fmus(d, uncertainty, dir))?;
+    stage(3, STAGES, "SSP systems", || write_ssps(d, uncertainty, &fmus, dir))?;
+    stage(4, STAGES, "Modelica package", || export_modelica(d, uncertainty, dir))?;
+    stage(5, STAGES, "report.html", || write_report(d, uncertainty, None, &reproduction_json(), dir))?;
     stage(6, STAGES, "index.md", || write(&dir.join("index.md"), &index_md()))?;
     Ok(true)
 }
@@ -88,35 +89,7 @@ fn build(actuator: &UncertaintyBox, dir: &Path) -> Result<bool, WriteError> {
 /// every FMU of the registry, the SSP systems, the Modelica package, the report and `index.md`.
 fn outputs() -> Vec<String> {
     let fmus = FMUS.iter().map(|e| format!("{}.fmu", e.identifier));
-    let ssps =
-        [crate::write::ssp::Plant::Linear, crate::write::ssp::Plant::Nonlinear].map(|p| p.file_name().to_string());
-    let rest = ["HydraulicQft", "report.html", "index.md"].map(String::from);
+    let ssps = crate::write::ssp::LoopPlant::ALL.map(|p| p.file_name().to_string());
+    let rest = [crate::write::modelica::PACKAGE, "report.html", "index.md"].map(String::from);
     std::iter::once("design.json".to_string()).chain(fmus).chain(ssps).chain(rest).collect()
-}
-
-/// `index.md`: what each file is (the FMUs' lines from the registry) and how to run it.
-fn index_md() -> String {
-    let fmus: String = FMUS.iter().map(|e| format!("| `{}.fmu` | {} |\n", e.identifier, e.summary)).collect();
-    "# hydraulic-qft output\n\n\
-     | file | what it is |\n|---|---|\n\
-     | `design.json` | controller K(s) and prefilter F(s) (descending powers of s) and the specs they meet |\n"
-        .to_string()
-        + &fmus
-        + "| `ClosedLoop.ssp` | SSP 1.0 system: reference -> controller -> linear plant, F fed back |\n\
-     | `ClosedLoopNonlinear.ssp` | the same with the nonlinear plant |\n\
-     | `HydraulicQft/` | self-contained Modelica package with the models and `ClosedLoop` examples |\n\
-     | `report.html` | the design report: Nichols chart, bounds, closed-loop plots, spec margins, the paper reproduced |\n\n\
-     ## Run it\n\n\
-     ```sh\n\
-     # fmpy (pip install fmpy): one FMU, then the closed loop\n\
-     fmpy simulate ActuatorLinear.fmu\n\
-     python -c \"from fmpy.ssp.simulation import simulate_ssp; r = simulate_ssp('ClosedLoop.ssp', stop_time=3, step_size=1e-3); print(r['plant.F'][-1])\"\n\
-     # libcosim (pip install libcosimpy); times in nanoseconds\n\
-     python -c \"from libcosimpy.CosimExecution import CosimExecution; e = CosimExecution.from_ssp_file('ClosedLoop.ssp', step_size=1000000); e.simulate_until(3000000000)\"\n\
-     # rumoca (pip install rumoca)\n\
-     python -c \"import rumoca; m = rumoca.Session(roots=['.']).load('HydraulicQft/package.mo', model='HydraulicQft.Examples.ClosedLoop'); r = m.simulate(t=(0, 3), dt=1e-3)\"\n\
-     # OpenModelica: a script run.mos with\n\
-     #   loadFile(\"HydraulicQft/package.mo\"); simulate(HydraulicQft.Examples.ClosedLoop);\n\
-     omc run.mos\n\
-     ```\n"
 }

@@ -30,9 +30,9 @@ pub fn run(args: &Args) -> Result<ExitCode, InputError> {
         });
     }
     let design = design(&args.design)?;
-    let actuator = args.plant.actuator()?;
-    let plants = args.plant.plants(&actuator)?;
-    let result = analyze(&plants, &actuator.nominal(), &design, &dense_grid(args.dense));
+    let uncertainty = args.plant.uncertainty()?;
+    let plants = args.plant.plants(&uncertainty)?;
+    let result = analyze(&plants, &uncertainty.nominal(), &design, &dense_grid(args.dense));
     if args.json {
         println!("{}", serde_json::to_string_pretty(&result).expect("analysis serialises"));
     } else {

@@ -32,12 +32,16 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use models::fmu::FmuModel;
+use models::fmu::actuator_linear::ActuatorLinear;
+use models::fmu::actuator_nonlinear::ActuatorNonlinear;
+use models::fmu::qft_controller::QftController;
 use models::plant::{Param, UncertaintyBox, latin_hypercube, vertices};
 use models::step_info::StepInfo;
 use rayon::prelude::*;
 
-use super::inputs::{InputError, StepArgs, actuator, design};
-use crate::write::campaign_page::{Kind, Outcome, Sample, Settings, campaign_html, figures, summary};
+use super::inputs::{InputError, StepArgs, design, uncertainty};
+use crate::write::campaign::{Kind, Outcome, Sample, Settings, campaign_html, summary, write_csv};
 use crate::write::fmu::export_fmus;
 use crate::write::output::{WriteError, write_atomic, write_error};
 use exporter::host::{Fmu, HostError, Vr, unpack};
@@ -89,9 +93,9 @@ pub enum CampaignError {
 
 /// The plan: `n` Latin hypercube samples of the box from `seed`, then the box's vertices if
 /// `with_vertices`.
-fn draw_plan(actuator: &UncertaintyBox, n: usize, seed: u64, with_vertices: bool) -> Vec<Sample> {
-    let lhs = latin_hypercube(actuator, n, seed).into_iter().map(|plant| Sample { kind: Kind::Lhs, plant });
-    let corners = if with_vertices { vertices(actuator) } else { Vec::new() };
+fn draw_plan(uncertainty: &UncertaintyBox, n: usize, seed: u64, with_vertices: bool) -> Vec<Sample> {
+    let lhs = latin_hypercube(uncertainty, n, seed).into_iter().map(|plant| Sample { kind: Kind::Lhs, plant });
+    let corners = if with_vertices { vertices(uncertainty) } else { Vec::new() };
     lhs.chain(corners.into_iter().map(|plant| Sample { kind: Kind::Vertex, plant })).collect()
 }
 
@@ -230,7 +234,7 @@ fn run_plan(
     let load = |name: &str| -> Result<Fmu, HostError> {
         Fmu::load(&unpack(&fmus.join(format!("{name}.fmu")), &scratch.0.join(name))?)
     };
-    let (controller, plant) = (load("QftController")?, load(plant_fmu)?);
+    let (controller, plant) = (load(QftController::IDENTIFIER)?, load(plant_fmu)?);
     let wiring = Wiring::of(&controller, &plant)?;
     let times: Vec<f64> = (0..=step.steps()).map(|k| k as f64 * step.dt).collect();
     let bar = ProgressBar::new(plan.len() as u64).with_style(
@@ -252,31 +256,6 @@ fn run_plan(
     Ok((outcomes, failures.into_inner().unwrap_or_else(|p| p.into_inner())))
 }
 
-const HEADER: &str = "sample,kind,ke,Ks,Kp,C,d,ma,Ai,Ao,ksp,tau";
-const FIGURES: &str = "overshoot_pct,rise_time_s,settling_time_s,steady_state_error_N";
-
-/// `plan.csv` (no `outcomes`) or `campaign.csv` into `w`, a row at a time: `sample,kind,<ten
-/// values>[,<four figures>]`, numbers in shortest round-trip form.
-fn write_csv(w: &mut dyn std::io::Write, plan: &[Sample], outcomes: Option<&[Outcome]>) -> std::io::Result<()> {
-    match outcomes {
-        Some(_) => writeln!(w, "{HEADER},{FIGURES}")?,
-        None => writeln!(w, "{HEADER}")?,
-    }
-    for (i, sample) in plan.iter().enumerate() {
-        write!(w, "{i},{}", sample.kind.name())?;
-        for v in &sample.plant.0 {
-            write!(w, ",{v:?}")?;
-        }
-        if let Some(outcomes) = outcomes {
-            for x in figures(&outcomes[i]) {
-                write!(w, ",{x:?}")?;
-            }
-        }
-        writeln!(w)?;
-    }
-    Ok(())
-}
-
 /// Writes `dir/name` atomically ([`write_atomic`]) and says so.
 fn write_file(
     dir: &Path,
@@ -291,9 +270,9 @@ fn write_file(
 
 pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
     check(args)?;
-    let (design, actuator) = (design(&args.design)?, actuator(args.plant.as_deref())?);
+    let (design, uncertainty) = (design(&args.design)?, uncertainty(args.plant.as_deref())?);
     let s = Settings {
-        plant_fmu: if args.nonlinear { "ActuatorNonlinear" } else { "ActuatorLinear" },
+        plant_fmu: if args.nonlinear { ActuatorNonlinear::IDENTIFIER } else { ActuatorLinear::IDENTIFIER },
         amplitude: args.step.amplitude,
         t_end: args.step.t_end,
         dt: args.step.dt,
@@ -303,7 +282,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
         design: args.design.clone(),
         plant: args.plant.as_ref().map_or("paper".into(), |p| p.display().to_string()),
     };
-    let plan = draw_plan(&actuator, args.samples, args.seed, s.vertices);
+    let plan = draw_plan(&uncertainty, args.samples, args.seed, s.vertices);
     // Built before anything is written, so a pool the system refuses leaves no files behind.
     let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build().map_err(|_| {
         InputError::Flag {
@@ -313,7 +292,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
         }
     })?;
     let fmus = args.out.join("fmus");
-    export_fmus(&design, &actuator, &fmus)?;
+    export_fmus(&design, &uncertainty, &fmus)?;
     // The results of an earlier campaign in this folder would not match the new plan.
     for stale in ["campaign.csv", "campaign.html"] {
         let path = args.out.join(stale);

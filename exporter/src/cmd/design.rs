@@ -59,7 +59,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
         other => return Err(flag("structure", other, "choose pdd2 or pid")),
     };
     let plant = PlantArgs { plant: args.plant.clone(), vary: String::new(), points: args.grid };
-    let actuator = plant.actuator()?;
+    let uncertainty = plant.uncertainty()?;
     let mut specs = design(&args.specs)?.specs;
     if let Some(m) = args.m {
         if !(m.is_finite() && m > 0.0) {
@@ -68,7 +68,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
         specs.m = m;
     }
     let options = Options { points: args.grid, structure, prefilter_order: args.order, ..Options::default() };
-    let outcome = match engine::design(&actuator, &specs, &options) {
+    let outcome = match engine::design(&uncertainty, &specs, &options) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("qft: design failed: {e}");

@@ -13,30 +13,30 @@ use crate::write::output::write_error;
 use crate::write::report::write_report;
 use crate::write::ssp::export_ssp;
 
-/// `qft export fmu`: the four FMUs.
+/// `qft export fmu`: every FMU of the registry.
 pub fn run_fmu(args: &ExportArgs) -> Result<ExitCode, CommandError> {
-    let (design, actuator) = args.load()?;
-    Ok(wrote(export_fmus(&design, &actuator, &args.out)?))
+    let (design, uncertainty) = args.load()?;
+    Ok(wrote(export_fmus(&design, &uncertainty, &args.out)?))
 }
 
 /// `qft export ssp`: the two closed-loop systems.
 pub fn run_ssp(args: &ExportArgs) -> Result<ExitCode, CommandError> {
-    let (design, actuator) = args.load()?;
-    Ok(wrote(export_ssp(&design, &actuator, &args.out)?))
+    let (design, uncertainty) = args.load()?;
+    Ok(wrote(export_ssp(&design, &uncertainty, &args.out)?))
 }
 
 /// `qft export modelica`: the Modelica package.
 pub fn run_modelica(args: &ExportArgs) -> Result<ExitCode, CommandError> {
-    let (design, actuator) = args.load()?;
-    Ok(wrote([export_modelica(&design, &actuator, &args.out)?]))
+    let (design, uncertainty) = args.load()?;
+    Ok(wrote([export_modelica(&design, &uncertainty, &args.out)?]))
 }
 
 /// `qft export report`: the report alone, for an existing design.
 pub fn run_report(args: &ExportArgs) -> Result<ExitCode, CommandError> {
-    let (design, actuator) = args.load()?;
+    let (design, uncertainty) = args.load()?;
     // Before the analysis, so an output folder that cannot be made is named at once.
     std::fs::create_dir_all(&args.out).map_err(write_error(&args.out))?;
-    Ok(wrote([write_report(&design, &actuator, None, &reproduction_json(), &args.out)?]))
+    Ok(wrote([write_report(&design, &uncertainty, None, &reproduction_json(), &args.out)?]))
 }
 
 fn wrote(paths: impl IntoIterator<Item = PathBuf>) -> ExitCode {

@@ -41,7 +41,7 @@ pub struct PlantArgs {
 }
 
 /// `--plant FILE.toml`, or the paper's actuator without it.
-pub fn actuator(plant: Option<&std::path::Path>) -> Result<UncertaintyBox, InputError> {
+pub fn uncertainty(plant: Option<&std::path::Path>) -> Result<UncertaintyBox, InputError> {
     Ok(match plant {
         Some(path) => UncertaintyBox::from_file(path).map_err(|e| match e {
             PlantError::Io { .. } => InputError::Plant(e),
@@ -69,17 +69,17 @@ pub struct ExportArgs {
 impl ExportArgs {
     /// The design and the plant the flags name.
     pub fn load(&self) -> Result<(Design, UncertaintyBox), InputError> {
-        Ok((design(&self.design)?, actuator(self.plant.as_deref())?))
+        Ok((design(&self.design)?, uncertainty(self.plant.as_deref())?))
     }
 }
 
 impl PlantArgs {
-    pub fn actuator(&self) -> Result<UncertaintyBox, InputError> {
-        actuator(self.plant.as_deref())
+    pub fn uncertainty(&self) -> Result<UncertaintyBox, InputError> {
+        uncertainty(self.plant.as_deref())
     }
 
     /// The Cartesian plant set the flags describe.
-    pub fn plants(&self, actuator: &UncertaintyBox) -> Result<Vec<Plant>, InputError> {
+    pub fn plants(&self, uncertainty: &UncertaintyBox) -> Result<Vec<Plant>, InputError> {
         if self.points == 0 || self.points > 50 {
             return Err(InputError::Flag {
                 flag: "points",
@@ -96,12 +96,12 @@ impl PlantArgs {
                 allowed: "the grid would exceed 50 million plants; use fewer points or vary fewer parameters",
             });
         }
-        Ok(grid(actuator, &vary, self.points)?)
+        Ok(grid(uncertainty, &vary, self.points)?)
     }
 }
 
 /// The reference step and its sampling, shared by `qft step` and `qft campaign`.
-#[derive(Args, Debug, Clone, Copy, serde::Serialize)]
+#[derive(Args, Debug, Clone, Copy)]
 pub struct StepArgs {
     /// Reference step, N (negative for a step down).
     #[arg(long, value_name = "N", default_value_t = 1000.0, allow_negative_numbers = true)]

@@ -72,10 +72,10 @@ struct Report {
 }
 
 fn report() -> Report {
-    let actuator = UncertaintyBox::paper();
+    let uncertainty = UncertaintyBox::paper();
     let specs = Specs::paper();
     let paper = Design::paper();
-    let nominal = actuator.nominal();
+    let nominal = uncertainty.nominal();
     let freqs = &specs.frequencies;
     let mut figures = Vec::new();
 
@@ -87,7 +87,7 @@ fn report() -> Report {
     }
 
     // Table 3: the paper's K over 3^5 plants (ke, Ks, Kp, C, d varied).
-    let five = grid(&actuator, &Param::parse_list("ke,Ks,Kp,C,d").expect("known names"), 3).expect("a grid");
+    let five = grid(&uncertainty, &Param::parse_list("ke,Ks,Kp,C,d").expect("known names"), 3).expect("a grid");
     let t3 = analyze(&five, &nominal, &paper, &dense_grid(2000));
     for (i, &(max, min)) in TABLE3.iter().enumerate() {
         let w = freqs[i];
@@ -120,7 +120,7 @@ fn report() -> Report {
     }
 
     // Template extents at 5 rad/s, full grid.
-    let plants = grid(&actuator, &Param::ALL, 3).expect("the paper's grid");
+    let plants = grid(&uncertainty, &Param::ALL, 3).expect("the paper's grid");
     let t5 = Template::new(&plants, &nominal, 5.0);
     let ((pmin, pmax), (gmin, gmax)) = t5.extents();
     for (name, unit, paper_value, ours) in [
@@ -146,7 +146,7 @@ fn report() -> Report {
         .collect();
 
     // V_inf.
-    let (below, above) = high_frequency_spread(&actuator);
+    let (below, above) = high_frequency_spread(&uncertainty);
     figures.push(figure("V_inf: high-frequency spread max - min".into(), "dB", 11.03, above - below, 0.005));
     figures.push(figure("V_inf read as the rise above nominal (max/nominal)".into(), "dB", 11.03, above, 0.005));
 
@@ -174,7 +174,7 @@ fn report() -> Report {
 
     // The optimised PDD2 gains with the paper's structure and design frequencies.
     let options = Options::default();
-    let shaped = engine::shape_at_design_frequencies(&actuator, &specs, Structure::PAPER, &options);
+    let shaped = engine::shape_at_design_frequencies(&uncertainty, &specs, Structure::PAPER, &options);
     let k = shaped.as_ref().map_or([f64::NAN; 3], |s| s.k);
     for (i, name) in ["k1", "k2", "k3"].iter().enumerate() {
         // "Close": within 10 % of the paper's value.
@@ -188,7 +188,7 @@ fn report() -> Report {
     }
 
     // PID against the same bound set as the PDD2 gains above.
-    let pid = engine::shape_at_design_frequencies(&actuator, &specs, Structure::Pid, &options);
+    let pid = engine::shape_at_design_frequencies(&uncertainty, &specs, Structure::Pid, &options);
     let (pid_text, pid_infeasible) = match &pid {
         Ok(s) => (
             format!(

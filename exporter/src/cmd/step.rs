@@ -56,7 +56,7 @@ fn nonlinear_loop(
 ) -> Result<(Vec<f64>, Vec<f64>), StepError> {
     let (n, dt) = (args.step.steps(), args.step.dt);
     let fail = |t: f64| move |source: NonlinearError| StepError::Nonlinear { t, source };
-    let mut actuator = NonlinearSimulator::new(NonlinearPlant::from_linear(plant)).map_err(fail(0.0))?;
+    let mut simulator = NonlinearSimulator::new(NonlinearPlant::from_linear(plant)).map_err(fail(0.0))?;
     let mut compensator = Compensator::new(
         &d.controller,
         &d.prefilter,
@@ -67,15 +67,15 @@ fn nonlinear_loop(
     )
     .map_err(|e| InputError::Design(DesignError::Lti(e)))?;
     let r = args.step.amplitude;
-    let (mut times, mut force) = (vec![0.0], vec![actuator.force_deviation()]);
+    let (mut times, mut force) = (vec![0.0], vec![simulator.force_deviation()]);
     for k in 0..n {
         let t = k as f64 * dt;
-        let y = actuator.force_deviation();
+        let y = simulator.force_deviation();
         let u = compensator.output(r, y, t);
-        actuator.step(u, dt).map_err(fail(t))?;
+        simulator.step(u, dt).map_err(fail(t))?;
         compensator.step(r, y, t, dt).map_err(|e| InputError::Design(DesignError::Lti(e)))?;
         times.push((k + 1) as f64 * dt);
-        force.push(actuator.force_deviation());
+        force.push(simulator.force_deviation());
     }
     Ok((times, force))
 }
@@ -84,7 +84,7 @@ pub fn run(args: &Args) -> Result<ExitCode, StepError> {
     let StepArgs { amplitude, t_end, dt } = args.step;
     args.step.check()?;
     let d = design(&args.design)?;
-    let plant = super::inputs::actuator(args.plant.as_deref())?.nominal();
+    let plant = super::inputs::uncertainty(args.plant.as_deref())?.nominal();
     let (times, force) = if args.nonlinear {
         nonlinear_loop(&d, &plant, args)?
     } else {

@@ -1,4 +1,4 @@
-//! The four FMUs of a design, as zip files with `modelDescription.xml`, the binary under
+//! The FMUs of a design (every one of the registry, `models::fmu::FMUS`), as zip files with `modelDescription.xml`, the binary under
 //! `binaries/linux64/<modelIdentifier>.so`, `documentation/index.html` and the resource the
 //! binary reads (`plant.toml` or `design.json`).
 
@@ -17,12 +17,12 @@ use super::output::{WriteError, write_atomic, write_error};
 
 /// Writes every FMU of the registry ([`FMUS`]: the two actuators, the controller and the reference
 /// source of the closed-loop systems) into `out`, in the registry's order.
-pub fn export_fmus(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
+pub fn export_fmus(design: &Design, uncertainty: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     // Every binary first, so that a failed build leaves no FMU written.
     let libraries: Vec<(Binary, PathBuf)> =
         Binary::ALL.iter().map(|&b| binary(b).map(|so| (b, so))).collect::<Result<_, _>>()?;
-    let sources = Sources { actuator, design };
+    let sources = Sources { uncertainty, design };
     FMUS.iter()
         .map(|entry| {
             let (_, so) = libraries.iter().find(|(b, _)| *b == entry.binary).ok_or_else(|| {

@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use models::plant::nonlinear::NonlinearPlant;
+use models::plant::nonlinear::{EXTRAS, NonlinearPlant};
 use models::plant::{Param, Plant, UncertaintyBox};
 use models::qft::design::Design;
 
@@ -48,25 +48,13 @@ fn linear_parameters(p: &Plant) -> String {
 
 /// The nonlinear actuator's extras, named as in ActuatorNonlinear.fmu.
 fn extra_parameters(p: &NonlinearPlant) -> String {
-    let extras: [(&str, Option<&str>, f64, &str); 10] = [
-        ("Ps", Some("Pa"), p.ps, "supply pressure, absolute"),
-        ("Pr", Some("Pa"), p.pr, "return pressure, absolute"),
-        ("rho", Some("kg/m^3"), p.rho, "oil density"),
-        ("beta", Some("Pa"), p.beta, "effective bulk modulus (oil, hoses, entrained air)"),
-        ("Cd", None, p.cd, "orifice discharge coefficient"),
-        ("V_max", Some("V"), p.v_max, "valve input saturation"),
-        ("xdb", Some("m"), p.xdb, "spool dead band, half width"),
-        ("p_min", Some("Pa"), p.p_min, "lowest chamber pressure (cavitation floor), absolute"),
-        ("p_max", Some("Pa"), p.p_max, "highest chamber pressure (relief setting), absolute"),
-        ("dp_lam", Some("Pa"), p.dp_lam, "pressure drop below which the orifice law turns laminar"),
-    ];
-    let lines: Vec<String> = extras.iter().map(|&(n, u, v, d)| parameter(n, u, v, d)).collect();
+    let lines: Vec<String> = EXTRAS.iter().zip(p.extras()).map(|(&(n, u, d), v)| parameter(n, u, v, d)).collect();
     lines.join("\n")
 }
 
 /// The text of `package.mo` for a design and plant.
-pub fn package_text(design: &Design, actuator: &UncertaintyBox) -> String {
-    let nominal = actuator.nominal();
+pub fn package_text(design: &Design, uncertainty: &UncertaintyBox) -> String {
+    let nominal = uncertainty.nominal();
     TEMPLATE
         .replace("@K_NUM@", &array(design.controller.num.coeffs()))
         .replace("@K_DEN@", &array(design.controller.den.coeffs()))
@@ -79,17 +67,18 @@ pub fn package_text(design: &Design, actuator: &UncertaintyBox) -> String {
 
 /// Writes `out/HydraulicQft/package.mo` (and `package.order`), replacing an earlier export
 /// whole; returns the package folder.
-pub fn export_modelica(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<PathBuf, WriteError> {
+pub fn export_modelica(design: &Design, uncertainty: &UncertaintyBox, out: &Path) -> Result<PathBuf, WriteError> {
     let staged = Staged::new(out, "modelica")?;
     let target = out.join(PACKAGE);
-    write_package(&staged.path().join(PACKAGE), design, actuator).map_err(write_error(&target.join("package.mo")))?;
+    write_package(&staged.path().join(PACKAGE), design, uncertainty)
+        .map_err(write_error(&target.join("package.mo")))?;
     staged.publish(&[PACKAGE])?;
     Ok(target)
 }
 
-fn write_package(dir: &Path, design: &Design, actuator: &UncertaintyBox) -> std::io::Result<()> {
+fn write_package(dir: &Path, design: &Design, uncertainty: &UncertaintyBox) -> std::io::Result<()> {
     std::fs::create_dir(dir)?;
-    std::fs::write(dir.join("package.mo"), package_text(design, actuator))?;
+    std::fs::write(dir.join("package.mo"), package_text(design, uncertainty))?;
     std::fs::write(
         dir.join("package.order"),
         "ForceStep\nTransferFunction\nQftController\nActuatorLinear\nActuatorNonlinear\nExamples\n",

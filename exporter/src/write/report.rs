@@ -15,15 +15,9 @@ use models::qft::bounds::{Bound, PointSpec, SCAN_DB, u_contour};
 use models::qft::design::Design;
 use models::qft::templates::{Template, high_frequency_spread};
 
-use super::html::{escape, page};
+use super::html::{FIGURES_STYLE, escape, page};
 use super::output::{WriteError, write_atomic};
 use super::svg::{Label, Plot, Series, Style};
-
-/// The style of the report, which the campaign page shares: tables of right-aligned figures,
-/// verdicts in colour, the plots one below the other.
-pub const STYLE: &str = "body{font-family:sans-serif;max-width:70em;margin:1em auto;padding:0 1em}\
-                         table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;\
-                         text-align:right}.ok{color:#176d22}.bad{color:#b00020}svg{display:block;margin:1em 0}";
 
 const COLORS: [&str; 10] =
     ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
@@ -31,7 +25,7 @@ const COLORS: [&str; 10] =
 /// Everything the page shows, computed once.
 pub struct ReportData<'a> {
     pub design: &'a Design,
-    pub actuator: &'a UncertaintyBox,
+    pub uncertainty: &'a UncertaintyBox,
     /// The robust analysis on the full grid.
     pub analysis: Analysis,
     /// The plant set drawn in the Bode and step plots (3^5 over ke, Ks, Kp, C, d, as the paper's
@@ -42,13 +36,13 @@ pub struct ReportData<'a> {
 }
 
 impl<'a> ReportData<'a> {
-    /// Analyses `design` over the full 3^10 grid of `actuator`.
-    pub fn new(design: &'a Design, actuator: &'a UncertaintyBox, failure: Option<String>) -> ReportData<'a> {
-        let plants = grid(actuator, &Param::ALL, 3).expect("3 points is a valid grid");
-        let analysis = analyze(&plants, &actuator.nominal(), design, &dense_grid(2000));
+    /// Analyses `design` over the full 3^10 grid of `uncertainty`.
+    pub fn new(design: &'a Design, uncertainty: &'a UncertaintyBox, failure: Option<String>) -> ReportData<'a> {
+        let plants = grid(uncertainty, &Param::ALL, 3).expect("3 points is a valid grid");
+        let analysis = analyze(&plants, &uncertainty.nominal(), design, &dense_grid(2000));
         let five = Param::parse_list("ke,Ks,Kp,C,d").expect("known names");
-        let shown = grid(actuator, &five, 3).expect("3 points is a valid grid");
-        ReportData { design, actuator, analysis, shown, failure }
+        let shown = grid(uncertainty, &five, 3).expect("3 points is a valid grid");
+        ReportData { design, uncertainty, analysis, shown, failure }
     }
 }
 
@@ -69,7 +63,7 @@ fn unwrap(phase: f64, previous: Option<f64>) -> f64 {
 /// The Nichols chart: the nominal loop, the templates of the loop at the design frequencies
 /// (convex hull and non-convex boundary), the combined tracking and stability bounds, the U-contour.
 fn nichols(d: &ReportData) -> String {
-    let nominal = d.actuator.nominal();
+    let nominal = d.uncertainty.nominal();
     let k = &d.design.controller;
     let specs = &d.design.specs;
     let l0 = nominal.tf().series(k);
@@ -83,7 +77,7 @@ fn nichols(d: &ReportData) -> String {
             (p, db(z.norm()))
         })
         .collect();
-    let plants = grid(d.actuator, &Param::ALL, 3).expect("valid grid");
+    let plants = grid(d.uncertainty, &Param::ALL, 3).expect("valid grid");
     let templates = Template::at(&plants, &nominal, &specs.frequencies);
     let mut series = Vec::new();
     let mut labels = Vec::new();
@@ -113,7 +107,7 @@ fn nichols(d: &ReportData) -> String {
         ));
         labels.push(Label { at: here, text: format!("{}", t.w) });
     }
-    let spread = high_frequency_spread(d.actuator);
+    let spread = high_frequency_spread(d.uncertainty);
     let u = u_contour(specs.m, spread, 2.0);
     series.push(Series::many("U-contour", "#000000", Style::Markers { radius: 1.2 }, vec![bound_edges(&[u])]));
     series.push(Series::line("nominal loop L0 = G0 K", "#000000", curve.clone()));
@@ -393,19 +387,19 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
         pf = prefilter_fit(d),
         repro = reproduction(reproduction_json),
     );
-    page("QFT design report", STYLE, &body)
+    page("QFT design report", FIGURES_STYLE, &body)
 }
 
-/// Writes `out/report.html` for `design` on `actuator` atomically, with the paper's reproduction
+/// Writes `out/report.html` for `design` on `uncertainty` atomically, with the paper's reproduction
 /// (`reproduction_json`, what `qft paper --json` prints); returns its path.
 pub fn write_report(
     design: &Design,
-    actuator: &UncertaintyBox,
+    uncertainty: &UncertaintyBox,
     failure: Option<String>,
     reproduction_json: &serde_json::Value,
     out: &Path,
 ) -> Result<PathBuf, WriteError> {
-    let html = report_html(&ReportData::new(design, actuator, failure), reproduction_json);
+    let html = report_html(&ReportData::new(design, uncertainty, failure), reproduction_json);
     let path = out.join("report.html");
     write_atomic(&path, |w| w.write_all(html.as_bytes()))?;
     Ok(path)

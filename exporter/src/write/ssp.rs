@@ -1,7 +1,7 @@
 //! The closed loop as SSP 1.0 systems, `ClosedLoop.ssp` (linear plant) and
 //! `ClosedLoopNonlinear.ssp` (nonlinear plant).
 //!
-//! Each is a zip holding `SystemStructure.ssd` and the four FMUs of [`export_fmus`] under
+//! Each is a zip holding `SystemStructure.ssd` and the FMUs of [`export_fmus`] under
 //! `resources/`. The system has three components, `reference` (ForceReference),
 //! `controller` (QftController) and `plant` (ActuatorLinear or ActuatorNonlinear), wired
 //! `reference.r -> controller.r`, `controller.u -> plant.V`, `plant.F -> controller.y`. Every
@@ -38,70 +38,73 @@ const STOP_TIME: f64 = 3.0;
 
 /// Which plant closes the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Plant {
+pub enum LoopPlant {
     Linear,
     Nonlinear,
 }
 
-impl Plant {
+impl LoopPlant {
+    /// Both closed loops, in the order they are written.
+    pub const ALL: [LoopPlant; 2] = [LoopPlant::Linear, LoopPlant::Nonlinear];
+
     /// The file name of the system.
     pub fn file_name(self) -> &'static str {
         match self {
-            Plant::Linear => "ClosedLoop.ssp",
-            Plant::Nonlinear => "ClosedLoopNonlinear.ssp",
+            LoopPlant::Linear => "ClosedLoop.ssp",
+            LoopPlant::Nonlinear => "ClosedLoopNonlinear.ssp",
         }
     }
 
     fn system_name(self) -> &'static str {
         match self {
-            Plant::Linear => "ClosedLoop",
-            Plant::Nonlinear => "ClosedLoopNonlinear",
+            LoopPlant::Linear => "ClosedLoop",
+            LoopPlant::Nonlinear => "ClosedLoopNonlinear",
         }
     }
 
-    fn info(self, actuator: &UncertaintyBox) -> ModelInfo {
+    fn info(self, uncertainty: &UncertaintyBox) -> ModelInfo {
         match self {
-            Plant::Linear => ActuatorLinear::info(actuator),
-            Plant::Nonlinear => ActuatorNonlinear::info(actuator),
+            LoopPlant::Linear => ActuatorLinear::info(uncertainty),
+            LoopPlant::Nonlinear => ActuatorNonlinear::info(uncertainty),
         }
     }
 }
 
-/// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`, with the four FMUs they hold
+/// Writes `ClosedLoop.ssp` and `ClosedLoopNonlinear.ssp` into `out`, with the FMUs they hold
 /// exported for them.
-pub fn export_ssp(design: &Design, actuator: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
+pub fn export_ssp(design: &Design, uncertainty: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
     let staged = Staged::new(out, "ssp")?;
-    let fmus = export_fmus(design, actuator, &staged.path().join("fmus"))?;
-    publish_systems(design, actuator, &fmus, out, staged)
+    let fmus = export_fmus(design, uncertainty, &staged.path().join("fmus"))?;
+    publish_systems(design, uncertainty, &fmus, out, staged)
 }
 
 /// Writes both systems into `out` around FMUs already exported for this design and plant (the
 /// paths [`export_fmus`] returned; `qft all` passes the ones it wrote).
 pub fn write_ssps(
     design: &Design,
-    actuator: &UncertaintyBox,
+    uncertainty: &UncertaintyBox,
     fmus: &[PathBuf],
     out: &Path,
 ) -> Result<Vec<PathBuf>, WriteError> {
-    publish_systems(design, actuator, fmus, out, Staged::new(out, "ssp")?)
+    publish_systems(design, uncertainty, fmus, out, Staged::new(out, "ssp")?)
 }
 
 /// Writes both archives into `staged` and publishes them into `out` only when both are complete,
 /// so a failure leaves no half-written file.
 fn publish_systems(
     design: &Design,
-    actuator: &UncertaintyBox,
+    uncertainty: &UncertaintyBox,
     fmus: &[PathBuf],
     out: &Path,
     staged: Staged,
 ) -> Result<Vec<PathBuf>, WriteError> {
-    let plants = [Plant::Linear, Plant::Nonlinear];
+    let plants = LoopPlant::ALL;
     for plant in plants {
-        let ssd = system_structure(design, actuator, plant);
+        let ssd = system_structure(design, uncertainty, plant);
         write_archive(&staged.path().join(plant.file_name()), &ssd, fmus)
             .map_err(write_error(&out.join(plant.file_name())))?;
     }
-    staged.publish(&plants.map(Plant::file_name))?;
+    staged.publish(&plants.map(LoopPlant::file_name))?;
     Ok(plants.map(|plant| out.join(plant.file_name())).to_vec())
 }
 
@@ -226,20 +229,22 @@ fn component(w: &mut W, c: &Component) {
 }
 
 /// `SystemStructure.ssd` of the closed loop with `plant`.
-pub fn system_structure(design: &Design, actuator: &UncertaintyBox, plant: Plant) -> String {
+pub fn system_structure(design: &Design, uncertainty: &UncertaintyBox, plant: LoopPlant) -> String {
     let components = [
         Component { name: "reference", info: ForceReference::info(&()) },
         Component { name: "controller", info: QftController::info(design) },
-        Component { name: "plant", info: plant.info(actuator) },
+        Component { name: "plant", info: plant.info(uncertainty) },
     ];
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None))).expect("writing to memory");
     let generator = format!("hydraulic-qft {}", env!("CARGO_PKG_VERSION"));
     let description = match plant {
-        Plant::Linear => {
+        LoopPlant::Linear => {
             "QFT force control loop: reference step -> prefilter and controller -> linearised actuator G(s)"
         }
-        Plant::Nonlinear => "QFT force control loop: reference step -> prefilter and controller -> nonlinear actuator",
+        LoopPlant::Nonlinear => {
+            "QFT force control loop: reference step -> prefilter and controller -> nonlinear actuator"
+        }
     };
     open(
         &mut w,
@@ -286,7 +291,7 @@ mod tests {
     #[test]
     fn the_ssd_wires_the_loop_and_binds_the_design() {
         let d = Design::paper();
-        let ssd = system_structure(&d, &UncertaintyBox::paper(), Plant::Linear);
+        let ssd = system_structure(&d, &UncertaintyBox::paper(), LoopPlant::Linear);
         for c in [
             r#"startElement="reference" startConnector="r" endElement="controller" endConnector="r""#,
             r#"startElement="controller" startConnector="u" endElement="plant" endConnector="V""#,
@@ -300,14 +305,14 @@ mod tests {
         }
         let k1 = num(d.controller.num.coeffs()[0]);
         assert!(ssd.contains(r#"<ssv:Parameter name="K_num[1]""#) && ssd.contains(&k1));
-        let nonlinear = system_structure(&d, &UncertaintyBox::paper(), Plant::Nonlinear);
+        let nonlinear = system_structure(&d, &UncertaintyBox::paper(), LoopPlant::Nonlinear);
         assert!(nonlinear.contains(r#"source="resources/ActuatorNonlinear.fmu""#));
         assert!(nonlinear.contains(r#"<ssv:Parameter name="beta""#));
     }
 
     #[test]
     fn elements_come_in_schema_order() {
-        let ssd = system_structure(&Design::paper(), &UncertaintyBox::paper(), Plant::Linear);
+        let ssd = system_structure(&Design::paper(), &UncertaintyBox::paper(), LoopPlant::Linear);
         let order = [
             "<ssd:System ",
             "<ssd:Elements>",

@@ -8,6 +8,9 @@
 //!   cdylib by the `export_fmi2!` macro.
 //!
 //! The models themselves are in [`crate::fmu`].
+//!
+//! May import: nothing of the project. It knows no model: a model is a [`instance::Model`] and its
+//! [`info::ModelInfo`], handed to it by the cdylib's factory.
 
 #[cfg(feature = "fmi")]
 pub mod abi;

@@ -39,10 +39,10 @@ impl FmuModel for ActuatorLinear {
          step with V held (zero-order hold): results do not depend on the step size.";
 
     /// The model description, parameters starting at the actuator's nominal values.
-    fn info(actuator: &UncertaintyBox) -> ModelInfo {
+    fn info(uncertainty: &UncertaintyBox) -> ModelInfo {
         let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
         let mut variables = scalars();
-        variables.extend(plant_parameters(&actuator.nominal()));
+        variables.extend(plant_parameters(&uncertainty.nominal()));
         ModelInfo {
             model_name: ActuatorLinear::IDENTIFIER,
             model_identifier: ActuatorLinear::IDENTIFIER,

@@ -13,7 +13,7 @@ use crate::fmi2::info::{
 };
 use crate::fmi2::instance::Model;
 use crate::plant::UncertaintyBox;
-use crate::plant::nonlinear::{NonlinearPlant, NonlinearSimulator, State};
+use crate::plant::nonlinear::{EXTRAS, NonlinearPlant, NonlinearSimulator, State};
 
 variables! {
     fn scalars -> FIRST_PARAM {
@@ -37,48 +37,18 @@ variables! {
         },
     }
 }
+/// The extras ([`EXTRAS`]) follow the ten Table-1 parameters.
 const FIRST_EXTRA: usize = FIRST_PARAM + 10;
-
-/// The physical extras beyond Table 1, in the order of [`extras_of`]: name, unit, description.
-const EXTRAS: [(&str, Option<&str>, &str); 10] = [
-    ("Ps", Some("Pa"), "supply pressure, absolute"),
-    ("Pr", Some("Pa"), "return pressure, absolute"),
-    ("rho", Some("kg/m^3"), "oil density"),
-    ("beta", Some("Pa"), "effective bulk modulus (oil, hoses, entrained air)"),
-    ("Cd", None, "orifice discharge coefficient"),
-    ("V_max", Some("V"), "valve input saturation"),
-    ("xdb", Some("m"), "spool dead band, half width"),
-    ("p_min", Some("Pa"), "lowest chamber pressure (cavitation floor), absolute"),
-    ("p_max", Some("Pa"), "highest chamber pressure (relief setting), absolute"),
-    ("dp_lam", Some("Pa"), "pressure drop below which the orifice law turns laminar"),
-];
-
-fn extras_of(p: &NonlinearPlant) -> [f64; 10] {
-    [p.ps, p.pr, p.rho, p.beta, p.cd, p.v_max, p.xdb, p.p_min, p.p_max, p.dp_lam]
-}
 
 /// The running model.
 #[derive(Default)]
 pub struct ActuatorNonlinear {
-    actuator: Option<NonlinearSimulator>,
+    simulator: Option<NonlinearSimulator>,
 }
 
 fn params_from_values(values: &[f64]) -> Result<NonlinearPlant, String> {
     let plant = plant_from_values(values, FIRST_PARAM)?;
-    let e = &values[FIRST_EXTRA..FIRST_EXTRA + 10];
-    let p = NonlinearPlant {
-        plant,
-        ps: e[0],
-        pr: e[1],
-        rho: e[2],
-        beta: e[3],
-        cd: e[4],
-        v_max: e[5],
-        xdb: e[6],
-        p_min: e[7],
-        p_max: e[8],
-        dp_lam: e[9],
-    };
+    let p = NonlinearPlant::with_extras(plant, std::array::from_fn(|i| values[FIRST_EXTRA + i]));
     p.validate().map_err(|e| e.to_string())?;
     Ok(p)
 }
@@ -104,11 +74,11 @@ impl FmuModel for ActuatorNonlinear {
 
     /// The model description, parameters starting at the actuator's nominal values and the
     /// extras at [`NonlinearPlant::from_linear`]'s defaults.
-    fn info(actuator: &UncertaintyBox) -> ModelInfo {
-        let defaults = NonlinearPlant::from_linear(&actuator.nominal());
+    fn info(uncertainty: &UncertaintyBox) -> ModelInfo {
+        let defaults = NonlinearPlant::from_linear(&uncertainty.nominal());
         let mut variables = scalars();
-        variables.extend(plant_parameters(&actuator.nominal()));
-        for ((name, unit, description), value) in EXTRAS.iter().zip(extras_of(&defaults)) {
+        variables.extend(plant_parameters(&uncertainty.nominal()));
+        for ((name, unit, description), value) in EXTRAS.iter().zip(defaults.extras()) {
             variables.push(Variable::parameter(*name, *unit, value, *description));
         }
         let state_only = |vr: usize| Dependency { vr: vr as u32, depends_on: Some(vec![]) };
@@ -135,14 +105,14 @@ impl FmuModel for ActuatorNonlinear {
 impl Model for ActuatorNonlinear {
     fn initialize(&mut self, values: &[f64], t: f64) -> Result<(), String> {
         let params = params_from_values(values)?;
-        let mut actuator = NonlinearSimulator::new(params).map_err(|e| e.to_string())?;
-        actuator.set_time(t);
-        self.actuator = Some(actuator);
+        let mut simulator = NonlinearSimulator::new(params).map_err(|e| e.to_string())?;
+        simulator.set_time(t);
+        self.simulator = Some(simulator);
         Ok(())
     }
 
     fn update_outputs(&mut self, values: &mut [f64]) {
-        if let Some(a) = &self.actuator {
+        if let Some(a) = &self.simulator {
             values[F] = a.force_deviation();
             values[X] = a.position();
             values[XSP] = a.spool();
@@ -154,7 +124,7 @@ impl Model for ActuatorNonlinear {
     }
 
     fn do_step(&mut self, values: &mut [f64], _t: f64, h: f64) -> Result<(), String> {
-        let a = self.actuator.as_mut().ok_or("not initialized")?;
+        let a = self.simulator.as_mut().ok_or("not initialized")?;
         a.step(values[V], h).map_err(|e| e.to_string())?;
         self.update_outputs(values);
         Ok(())
@@ -162,14 +132,14 @@ impl Model for ActuatorNonlinear {
 
     /// `[xsp, x, v, Pi, Po, time, next integrator step (0 = none)]`.
     fn state(&self) -> Vec<f64> {
-        let Some(a) = &self.actuator else { return Vec::new() };
+        let Some(a) = &self.simulator else { return Vec::new() };
         let mut s = a.state().to_vec();
         s.extend([a.time(), a.next_step().unwrap_or(0.0)]);
         s
     }
 
     fn set_state(&mut self, state: &[f64]) -> Result<(), String> {
-        let a = self.actuator.as_mut().ok_or("not initialized")?;
+        let a = self.simulator.as_mut().ok_or("not initialized")?;
         let [xsp, x, v, pi, po, t, h] = state else {
             return Err(format!("the nonlinear actuator has 7 state values, got {}", state.len()));
         };

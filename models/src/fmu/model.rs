@@ -39,7 +39,7 @@ impl Binary {
 /// controller).
 #[derive(Debug, Clone, Copy)]
 pub struct Sources<'a> {
-    pub actuator: &'a UncertaintyBox,
+    pub uncertainty: &'a UncertaintyBox,
     pub design: &'a Design,
 }
 
@@ -64,7 +64,7 @@ impl Source for UncertaintyBox {
         self.to_toml()
     }
     fn of<'a>(sources: &Sources<'a>) -> &'a Self {
-        sources.actuator
+        sources.uncertainty
     }
 }
 

@@ -143,8 +143,8 @@ mod tests {
 
     #[test]
     fn identifiers_are_the_model_descriptions_and_unique() {
-        let (actuator, design) = sources();
-        let s = Sources { actuator: &actuator, design: &design };
+        let (uncertainty, design) = sources();
+        let s = Sources { uncertainty: &uncertainty, design: &design };
         for (i, e) in FMUS.iter().enumerate() {
             let info = (e.info)(&s);
             assert_eq!((info.model_identifier, info.model_name), (e.identifier, e.identifier));
@@ -154,8 +154,8 @@ mod tests {
 
     #[test]
     fn each_binary_instantiates_its_models_by_guid_and_refuses_the_others() {
-        let (actuator, design) = sources();
-        let s = Sources { actuator: &actuator, design: &design };
+        let (uncertainty, design) = sources();
+        let s = Sources { uncertainty: &uncertainty, design: &design };
         let dir = std::env::temp_dir().join(format!("qft-registry-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         for e in &FMUS {
@@ -180,8 +180,8 @@ mod tests {
 
     #[test]
     fn a_missing_or_bad_resource_is_named_as_such_not_as_a_foreign_guid() {
-        let (actuator, design) = sources();
-        let s = Sources { actuator: &actuator, design: &design };
+        let (uncertainty, design) = sources();
+        let s = Sources { uncertainty: &uncertainty, design: &design };
         let guid = |e: &Entry| (e.info)(&s).guid();
         let [linear, _, controller, reference] = &FMUS;
         let missing = plant_factory(&guid(linear), None).err().expect("no plant.toml, no model");

@@ -151,6 +151,21 @@ pub struct NonlinearPlant {
     pub dp_lam: f64,
 }
 
+/// The physical parameters beyond Table 1, in the order of [`NonlinearPlant::extras`]: name (of
+/// the FMU variable and the Modelica parameter), SI unit (`None`: dimensionless), description.
+pub const EXTRAS: [(&str, Option<&str>, &str); 10] = [
+    ("Ps", Some("Pa"), "supply pressure, absolute"),
+    ("Pr", Some("Pa"), "return pressure, absolute"),
+    ("rho", Some("kg/m^3"), "oil density"),
+    ("beta", Some("Pa"), "effective bulk modulus (oil, hoses, entrained air)"),
+    ("Cd", None, "orifice discharge coefficient"),
+    ("V_max", Some("V"), "valve input saturation"),
+    ("xdb", Some("m"), "spool dead band, half width"),
+    ("p_min", Some("Pa"), "lowest chamber pressure (cavitation floor), absolute"),
+    ("p_max", Some("Pa"), "highest chamber pressure (relief setting), absolute"),
+    ("dp_lam", Some("Pa"), "pressure drop below which the orifice law turns laminar"),
+];
+
 /// The equilibrium the linearisation is taken at.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OperatingPoint {
@@ -168,6 +183,17 @@ const VOLUME_FLOOR: f64 = 0.01;
 const FD_STEP: f64 = 6e-6;
 
 impl NonlinearPlant {
+    /// The values of [`EXTRAS`], in its order.
+    pub fn extras(&self) -> [f64; 10] {
+        [self.ps, self.pr, self.rho, self.beta, self.cd, self.v_max, self.xdb, self.p_min, self.p_max, self.dp_lam]
+    }
+
+    /// `plant` with the extras `e`, in [`EXTRAS`]' order (not validated).
+    pub fn with_extras(plant: Plant, e: [f64; 10]) -> NonlinearPlant {
+        let [ps, pr, rho, beta, cd, v_max, xdb, p_min, p_max, dp_lam] = e;
+        NonlinearPlant { plant, ps, pr, rho, beta, cd, v_max, xdb, p_min, p_max, dp_lam }
+    }
+
     /// The extras of the module docs' table around the Table-1 values `plant`.
     pub fn from_linear(plant: &Plant) -> NonlinearPlant {
         let ps = 21e6;
@@ -236,7 +262,7 @@ impl NonlinearPlant {
             let strict = !matches!(p, Param::Kp | Param::D);
             at_least(p.name(), self.plant.get(p), 0.0, strict)?;
         }
-        for (field, value) in self.extras() {
+        for (&(field, _, _), value) in EXTRAS.iter().zip(self.extras()) {
             if !value.is_finite() {
                 return Err(NonlinearError::NotFinite { field: field.into(), value });
             }
@@ -261,22 +287,6 @@ impl NonlinearPlant {
             });
         }
         Ok(())
-    }
-
-    /// The extras, with the names error messages use.
-    fn extras(&self) -> [(&'static str, f64); 10] {
-        [
-            ("Ps", self.ps),
-            ("Pr", self.pr),
-            ("rho", self.rho),
-            ("beta", self.beta),
-            ("Cd", self.cd),
-            ("v_max", self.v_max),
-            ("xdb", self.xdb),
-            ("p_min", self.p_min),
-            ("p_max", self.p_max),
-            ("dp_lam", self.dp_lam),
-        ]
     }
 
     /// `f(state, V)`: the right-hand side of the module docs' equations.
@@ -684,9 +694,9 @@ mod tests {
             // Relative to a full-scale change per second.
             assert!(rates[i].abs() < 1e-12 * scales[i], "{}' = {}", state::NAMES[i], rates[i]);
         }
-        let actuator = NonlinearSimulator::new(params).unwrap();
-        assert_eq!(actuator.state(), op.state);
-        assert!((actuator.force() - op.force).abs() < 1e-9 && actuator.force_deviation().abs() < 1e-9);
+        let simulator = NonlinearSimulator::new(params).unwrap();
+        assert_eq!(simulator.state(), op.state);
+        assert!((simulator.force() - op.force).abs() < 1e-9 && simulator.force_deviation().abs() < 1e-9);
     }
 
     #[test]
@@ -702,13 +712,13 @@ mod tests {
         assert!((p.chamber_volume() - 3e-3).abs() < 1e-15);
     }
 
-    /// Runs `actuator` for `n` steps of `dt` with `voltage(k)` and returns the force deviations
+    /// Runs `simulator` for `n` steps of `dt` with `voltage(k)` and returns the force deviations
     /// after each step.
-    fn run(actuator: &mut NonlinearSimulator, n: usize, dt: f64, voltage: impl Fn(usize) -> f64) -> Vec<f64> {
+    fn run(simulator: &mut NonlinearSimulator, n: usize, dt: f64, voltage: impl Fn(usize) -> f64) -> Vec<f64> {
         (0..n)
             .map(|k| {
-                actuator.step(voltage(k), dt).unwrap();
-                actuator.force_deviation()
+                simulator.step(voltage(k), dt).unwrap();
+                simulator.force_deviation()
             })
             .collect()
     }

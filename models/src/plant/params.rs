@@ -28,7 +28,7 @@ impl Param {
     pub const ALL: [Param; 10] =
         [Param::Ke, Param::Ks, Param::Kp, Param::C, Param::D, Param::Ma, Param::Ai, Param::Ao, Param::Ksp, Param::Tau];
 
-    /// Position in a [`Plant`] array.
+    /// Position in a [`crate::plant::Plant`] array.
     pub fn index(self) -> usize {
         self as usize
     }

@@ -12,18 +12,18 @@ use super::uncertainty::UncertaintyBox;
 /// The Cartesian plant set: `points` values of each parameter in `vary` (see [`crate::plant::Range::points`]),
 /// the others at nominal. `grid(&UncertaintyBox::paper(), &Param::ALL, 3)` is the paper's 3^10 = 59049
 /// plants; the first plant has every varied parameter at its first point.
-pub fn grid(actuator: &UncertaintyBox, vary: &[Param], points: usize) -> Result<Vec<Plant>, PlantError> {
+pub fn grid(uncertainty: &UncertaintyBox, vary: &[Param], points: usize) -> Result<Vec<Plant>, PlantError> {
     if points == 0 {
         return Err(PlantError::TooFewPoints { points });
     }
-    let mut plants = vec![actuator.nominal()];
+    let mut plants = vec![uncertainty.nominal()];
     let mut seen = Vec::new();
     for &p in vary {
         if seen.contains(&p) {
             continue;
         }
         seen.push(p);
-        let values = actuator.range(p).points(points);
+        let values = uncertainty.range(p).points(points);
         plants = plants
             .iter()
             .flat_map(|plant| {
@@ -40,11 +40,11 @@ pub fn grid(actuator: &UncertaintyBox, vary: &[Param], points: usize) -> Result<
 
 /// The `2^10` vertices of the uncertainty box (every parameter at its min or max): bit `j` of
 /// the vertex number sets parameter `j` ([`Param::ALL`] order) at its max.
-pub fn vertices(actuator: &UncertaintyBox) -> Vec<Plant> {
+pub fn vertices(uncertainty: &UncertaintyBox) -> Vec<Plant> {
     (0..1usize << Param::ALL.len())
         .map(|i| {
             Plant(std::array::from_fn(|j| {
-                let r = actuator.range(Param::ALL[j]);
+                let r = uncertainty.range(Param::ALL[j]);
                 if i >> j & 1 == 1 { r.max } else { r.min }
             }))
         })
@@ -54,11 +54,11 @@ pub fn vertices(actuator: &UncertaintyBox) -> Vec<Plant> {
 /// `n` Latin hypercube samples of the box, from `seed` (the same seed gives the same plants):
 /// each parameter's range is cut into `n` equal strata, each stratum holds one sample at a
 /// uniformly random point, and the strata are paired at random across parameters.
-pub fn latin_hypercube(actuator: &UncertaintyBox, n: usize, seed: u64) -> Vec<Plant> {
+pub fn latin_hypercube(uncertainty: &UncertaintyBox, n: usize, seed: u64) -> Vec<Plant> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut samples = vec![Plant([0.0; 10]); n];
     for (j, p) in Param::ALL.iter().enumerate() {
-        let r = actuator.range(*p);
+        let r = uncertainty.range(*p);
         let mut strata: Vec<usize> = (0..n).collect();
         strata.shuffle(&mut rng);
         for (sample, stratum) in samples.iter_mut().zip(strata) {
@@ -71,11 +71,11 @@ pub fn latin_hypercube(actuator: &UncertaintyBox, n: usize, seed: u64) -> Vec<Pl
 
 /// Points on the edges of the uncertainty box: along each edge (one parameter over `points`
 /// values from min to max, every other parameter at a vertex), the vertices included once.
-pub fn edges(actuator: &UncertaintyBox, points: usize) -> Vec<Plant> {
-    let vertices = vertices(actuator);
+pub fn edges(uncertainty: &UncertaintyBox, points: usize) -> Vec<Plant> {
+    let vertices = vertices(uncertainty);
     let mut plants = vertices.clone();
     for p in Param::ALL {
-        let r = actuator.range(p);
+        let r = uncertainty.range(p);
         let inner = (1..points.saturating_sub(1)).map(|i| r.min + (r.max - r.min) * i as f64 / (points - 1) as f64);
         let inner: Vec<f64> = inner.collect();
         // One edge per vertex with p at its min: the others' corners fix the edge.

@@ -250,17 +250,17 @@ fn dense_violation(
 /// spread for `|T|`) and leaves the prefilter a narrower band; the final check is the same.
 pub const RESERVE_STEPS: [f64; 3] = [1.0, 0.5, 0.25];
 
-/// Designs `K` and `F` for `actuator` to meet `specs`: with `o.reserve`, and where no loop can be
+/// Designs `K` and `F` for the uncertainty box `uncertainty` to meet `specs`: with `o.reserve`, and where no loop can be
 /// shaped with it, with the smaller reserves of [`RESERVE_STEPS`]; the error of the last attempt
 /// when none gives a design. The timings add up every attempt.
-pub fn design(actuator: &UncertaintyBox, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
+pub fn design(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
     check_options(specs, o)?;
     if !o.structure.is_proper() {
         return Err(QftDesignError::ImproperStructure { structure: o.structure.name() });
     }
     let mut time = Timings::default();
     let clock = Instant::now();
-    let setup = Setup::new(actuator, specs, o);
+    let setup = Setup::new(uncertainty, specs, o);
     time.templates += clock.elapsed().as_secs_f64();
     let mut last = None;
     for factor in RESERVE_STEPS {
@@ -284,9 +284,9 @@ struct Setup {
 }
 
 impl Setup {
-    fn new(actuator: &UncertaintyBox, specs: &Specs, o: &Options) -> Setup {
-        let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
-        let nominal = actuator.nominal();
+    fn new(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Setup {
+        let plants = grid(uncertainty, &Param::ALL, o.points).expect("checked points");
+        let nominal = uncertainty.nominal();
         let freqs = &specs.frequencies;
         let dense = dense_grid(o.dense);
         let top = dense[dense.len() - 1];
@@ -450,16 +450,16 @@ fn verified(a: &Analysis, specs: &Specs, dense_w: f64, dense_excess: f64) -> Res
 /// high-frequency spread, [`crate::qft::bounds::u_contour`]) at every design frequency. With
 /// [`Structure::PAPER`] this is what the paper optimised to `k = (0.004, 0.002, 4.9778e-5)`.
 pub fn shape_at_design_frequencies(
-    actuator: &UncertaintyBox,
+    uncertainty: &UncertaintyBox,
     specs: &Specs,
     structure: Structure,
     o: &Options,
 ) -> Result<Shaped, QftDesignError> {
     check_options(specs, o)?;
-    let plants = grid(actuator, &Param::ALL, o.points).expect("checked points");
-    let nominal = actuator.nominal();
+    let plants = grid(uncertainty, &Param::ALL, o.points).expect("checked points");
+    let nominal = uncertainty.nominal();
     let u =
-        crate::qft::bounds::u_contour(specs.m, crate::qft::templates::high_frequency_spread(actuator), o.phase_step);
+        crate::qft::bounds::u_contour(specs.m, crate::qft::templates::high_frequency_spread(uncertainty), o.phase_step);
     let mut bounds = Vec::new();
     for t in Template::at(&plants, &nominal, &specs.frequencies) {
         bounds.extend(bounds_for(&t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o)?);

@@ -225,23 +225,23 @@ fn gain_envelope(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 /// uncertainty box, in dB: as `w -> inf`, `G(jw) -> that / w^4` for every plant, so the
 /// template shrinks to a vertical segment of this length (the paper's `V_inf`).
 /// Returns `(min, max)` of the gain in dB relative to the nominal plant's.
-pub fn high_frequency_spread(actuator: &UncertaintyBox) -> (f64, f64) {
+pub fn high_frequency_spread(uncertainty: &UncertaintyBox) -> (f64, f64) {
     let hf = |p: &Plant| {
         let g = p.tf();
         // With den = tau C ma s^4 + ..., num/den * s^4 -> num / (leading coefficient of den).
         g.num.leading() / g.den.leading()
     };
-    let nominal = hf(&actuator.nominal());
+    let nominal = hf(&uncertainty.nominal());
     // Each factor is monotone in its parameter, so the extremes are at vertices of the box.
-    vertices(actuator)
+    vertices(uncertainty)
         .iter()
         .map(|p| crate::lti::tf::db(hf(p) / nominal))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
 }
 
 /// `V_inf` in dB: [`high_frequency_spread`]'s max minus min.
-pub fn v_inf_db(actuator: &UncertaintyBox) -> f64 {
-    let (lo, hi) = high_frequency_spread(actuator);
+pub fn v_inf_db(uncertainty: &UncertaintyBox) -> f64 {
+    let (lo, hi) = high_frequency_spread(uncertainty);
     hi - lo
 }
 

@@ -1,14 +1,14 @@
-//! `campaign.html` of `qft campaign`, and the statistics it shares with the terminal summary: the
-//! plan's samples, the figures of each one's step response, their statistics, histograms and the
-//! samples with the largest overshoot.
+//! The files of `qft campaign`: `plan.csv` and `campaign.csv` (the samples, and their figures),
+//! and `campaign.html` with the statistics it shares with the terminal summary: the figures of
+//! each sample's step response, their statistics, histograms and the samples with the largest
+//! overshoot.
 
 use std::fmt::Write as _;
 
 use models::plant::{Param, Plant};
 use models::step_info::StepInfo;
 
-use super::html::{escape, page};
-use super::report::STYLE;
+use super::html::{FIGURES_STYLE, escape, page};
 use super::svg::{Plot, Series, Style};
 
 /// How a sample was drawn.
@@ -56,7 +56,7 @@ pub struct Settings {
 pub type Outcome = Option<StepInfo>;
 
 /// `[overshoot %, rise s, settling s, steady-state error N]`, NaN for a failed run.
-pub fn figures(outcome: &Outcome) -> [f64; 4] {
+fn figures(outcome: &Outcome) -> [f64; 4] {
     match outcome {
         Some(i) => [i.overshoot_pct, i.rise_time, i.settling_time, i.steady_state_error],
         None => [f64::NAN; 4],
@@ -210,7 +210,33 @@ pub fn campaign_html(plan: &[Sample], outcomes: &[Outcome], s: &Settings, second
         );
     }
     body += "</table></section>\n";
-    page("Robustness campaign", STYLE, &body)
+    page("Robustness campaign", FIGURES_STYLE, &body)
+}
+
+/// The CSV names of [`figures`], in its order.
+const FIGURES: &str = "overshoot_pct,rise_time_s,settling_time_s,steady_state_error_N";
+
+/// `plan.csv` (no `outcomes`) or `campaign.csv` into `w`, a row at a time: `sample,kind,<ten
+/// values>[,<four figures>]`, numbers in shortest round-trip form.
+pub fn write_csv(w: &mut dyn std::io::Write, plan: &[Sample], outcomes: Option<&[Outcome]>) -> std::io::Result<()> {
+    write!(w, "sample,kind,{}", Param::ALL.map(Param::name).join(","))?;
+    match outcomes {
+        Some(_) => writeln!(w, ",{FIGURES}")?,
+        None => writeln!(w)?,
+    }
+    for (i, sample) in plan.iter().enumerate() {
+        write!(w, "{i},{}", sample.kind.name())?;
+        for v in &sample.plant.0 {
+            write!(w, ",{v:?}")?;
+        }
+        if let Some(outcomes) = outcomes {
+            for x in figures(&outcomes[i]) {
+                write!(w, ",{x:?}")?;
+            }
+        }
+        writeln!(w)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
