@@ -1,6 +1,6 @@
 """Shared pieces of the FMU tests (test_fmu*.py): finding the qft program, exporting the FMUs
-once per test session (and any other `qft export` once), the Rust closed-loop reference, and failing (never skipping) when
-a Python package of requirements.txt is missing.
+once per test session (and any other `qft export` once), the Rust closed-loop reference, and
+failing (never skipping) when a Python package of requirements.txt is missing.
 
 The program must be built beforehand (`cargo build --release -p exporter -p fmu-plant
 -p fmu-controller`); it is found as $QFT_BIN or else <repo>/target/release/qft.
