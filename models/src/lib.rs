@@ -16,6 +16,7 @@
 //! - `qft`: specs, templates, bounds, shaping, prefilter, analysis, the engine, the design file;
 //! - `compensator`: `u = sat(K (F r - y))` as it runs;
 //! - `fmu`: the FMU models and their registry; `fmi2`: the FMI 2.0 plumbing, which knows no model;
+//!
 //! plus three leaves that import nothing of the project: [`paper`] (the paper's published
 //! figures, for `qft`), [`step_info`] (step-response figures, for the exporter) and `files` (text
 //! helpers of the file readers, for `plant` and `qft`).

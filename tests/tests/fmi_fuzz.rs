@@ -1325,7 +1325,7 @@ impl<'a> Run<'a> {
         let wrong_guid = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
         let resources = CString::new(fmu.resources.as_str()).unwrap();
         let http = CString::new("http://example.invalid/resources").unwrap();
-        let needs_resources = models::fmu::entry(&self.ctx.name).is_some_and(|e| e.resource.is_some());
+        let needs_resources = models::fmu::entry(self.ctx.name).is_some_and(|e| e.resource.is_some());
         // (fmuType, guid, resources, callbacks, name, may it succeed)
         let (kind, g, r, cb, n, may): (c_int, *const c_char, *const c_char, *const c_void, *const c_char, bool) =
             match which {

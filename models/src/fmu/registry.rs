@@ -20,6 +20,14 @@ use crate::fmu::qft_controller::QftController;
 /// What instantiation makes: the model's description and a running instance of it.
 pub type Made = (ModelInfo, Box<dyn Model>);
 
+/// Whether a GUID is a model's, for the resource it was given.
+pub enum Match {
+    /// It is: the model, made.
+    Model(Made),
+    /// It is not: the model's own GUID for that resource.
+    OtherGuid(String),
+}
+
 /// One row of the registry: a model with its generic parts made plain.
 pub struct Entry {
     pub identifier: &'static str,
@@ -32,10 +40,9 @@ pub struct Entry {
     pub info: fn(&Sources) -> ModelInfo,
     /// The text of [`Entry::resource`] for an export.
     pub resource_text: fn(&Sources) -> Option<String>,
-    /// From the text of [`Entry::resource`] (empty without one): the description and a fresh
-    /// instance if the description's GUID is `guid`, else `Ok(Err(its GUID))`; `Err` if the text
-    /// is not a valid resource.
-    pub instantiate: fn(&str, &str) -> Result<Result<Made, String>, String>,
+    /// From the text of [`Entry::resource`] (empty without one) and a GUID: the model if the
+    /// GUID is its description's; `Err` if the text is not a valid resource.
+    pub instantiate: fn(&str, &str) -> Result<Match, String>,
 }
 
 impl Entry {
@@ -52,9 +59,9 @@ impl Entry {
                 let source = M::Source::parse(text)?;
                 let info = M::info(&source);
                 if info.guid() != guid {
-                    return Ok(Err(info.guid()));
+                    return Ok(Match::OtherGuid(info.guid()));
                 }
-                Ok(Ok((info, Box::new(M::new(&source)))))
+                Ok(Match::Model((info, Box::new(M::new(&source)))))
             },
         }
     }
@@ -96,8 +103,8 @@ fn instantiate(binary: Binary, guid: &str, resources: Option<&Path>) -> Result<M
         };
         for entry in entries.iter().filter(|e| e.resource == file) {
             match (entry.instantiate)(&text, guid) {
-                Ok(Ok(made)) => return Ok(made),
-                Ok(Err(theirs)) => others.push(format!("{}'s {theirs}", entry.identifier)),
+                Ok(Match::Model(made)) => return Ok(made),
+                Ok(Match::OtherGuid(theirs)) => others.push(format!("{}'s {theirs}", entry.identifier)),
                 Err(e) => unreadable.push(e),
             }
         }
