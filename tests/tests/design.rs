@@ -143,6 +143,14 @@ fn infeasible_specs_exit_1_naming_the_frequency_and_the_bound() {
     let o = out.to_str().unwrap();
     // M = 1.01: the loop would have to keep 46 dB away from -1 at every frequency.
     refused(&["design", "--m", "1.01", "--out", o], 1, &["rad/s", "robust stability |L/(1+L)| <= M"], &out);
+    // M = 0.9: |T| <= 0.9 needs a loop gain below about 19 dB, the tracking spread at 0.01 rad/s
+    // far more; no controller of any structure meets both, and the message says so.
+    refused(
+        &["design", "--m", "0.9", "--out", o],
+        1,
+        &["at 0.01 rad/s", "robust tracking", "robust stability", "no controller of any structure"],
+        &out,
+    );
     // Bu = Bl: no spread at all is allowed, narrower than the plant spread at every frequency;
     // the first design frequency is named.
     let mut specs: serde_json::Value = serde_json::from_str(&Design::paper().to_json()).unwrap();
@@ -157,7 +165,7 @@ fn infeasible_specs_exit_1_naming_the_frequency_and_the_bound() {
     refused(
         &["design", "--plant", plant.to_str().unwrap(), "--out", o],
         1,
-        &["rad/s", "robust stability |L/(1+L)| <= M"],
+        &["rad/s", "robust stability |L/(1+L)| <= M", "a controller of a richer structure is needed"],
         &out,
     );
     // PID is refused: its controllers are improper.

@@ -165,6 +165,16 @@ pub fn intersect(a: &[Interval], b: &[Interval]) -> Vec<Interval> {
     out
 }
 
+/// Whether some loop value meets every one of `bounds` together at some phase of their grid: the
+/// bounds of one frequency, on one phase grid. When none does, no controller of any structure
+/// meets the specs the bounds come from.
+pub fn jointly_satisfiable(bounds: &[Bound]) -> bool {
+    let Some(first) = bounds.first() else { return true };
+    first.phases.iter().any(|&phase| {
+        !bounds.iter().fold(vec![Interval::ALL], |allowed, b| intersect(&allowed, &b.allowed_at(phase))).is_empty()
+    })
+}
+
 /// The complement in `(-inf, inf)` of a union of (possibly overlapping) open intervals.
 fn complement(mut forbidden: Vec<Interval>) -> Vec<Interval> {
     forbidden.sort_by(|a, b| a.lo.total_cmp(&b.lo));
@@ -381,6 +391,24 @@ pub fn u_contour(m: f64, spread: (f64, f64), phase_step: f64) -> Bound {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bounds_are_jointly_satisfiable_only_where_their_allowed_gains_overlap_at_one_phase() {
+        let bound = |kind, allowed: [Vec<Interval>; 2]| Bound {
+            kind,
+            w: 1.0,
+            phases: vec![0.0, -180.0],
+            allowed: allowed.to_vec(),
+        };
+        let gains = |lo: f64, hi: f64| vec![Interval { lo, hi }];
+        // Above 10 dB at phase 0 and below 0 dB there; at -180 only the second allows anything.
+        let high = bound(BoundKind::Tracking, [gains(10.0, f64::INFINITY), vec![]]);
+        let low = bound(BoundKind::Stability, [gains(f64::NEG_INFINITY, 0.0), gains(f64::NEG_INFINITY, 5.0)]);
+        assert!(!jointly_satisfiable(&[high.clone(), low.clone()]));
+        let overlapping = bound(BoundKind::Stability, [gains(f64::NEG_INFINITY, 12.0), vec![]]);
+        assert!(jointly_satisfiable(&[high.clone(), overlapping]));
+        assert!(jointly_satisfiable(&[low]) && jointly_satisfiable(&[]));
+    }
     use crate::plant::{Param, UncertaintyBox, grid};
 
     fn paper_template(w: f64) -> Template {

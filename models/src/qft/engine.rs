@@ -33,7 +33,7 @@ use crate::lti::tf::{Tf, logspace};
 use crate::plant::{Param, Plant, UncertaintyBox, grid};
 use crate::qft::QftDesignError;
 use crate::qft::analysis::{Analysis, analyze, dense_grid};
-use crate::qft::bounds::{Bound, BoundKind, PointSpec};
+use crate::qft::bounds::{Bound, BoundKind, PointSpec, jointly_satisfiable};
 use crate::qft::design::Design;
 use crate::qft::prefilter::{self, Band};
 use crate::qft::shaping::{self, Shaped, Structure};
@@ -270,7 +270,26 @@ pub fn design(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Resul
             result => return result,
         }
     }
-    Err(last.expect("RESERVE_STEPS is not empty"))
+    let last = last.expect("RESERVE_STEPS is not empty");
+    // A shaping failure of the structure is not a spec no controller can meet, unless the
+    // bounds themselves exclude every loop value somewhere.
+    if matches!(last, QftDesignError::EmptyBound { .. }) {
+        return Err(last);
+    }
+    Err(spec_infeasibility(&setup, specs, o).unwrap_or(last))
+}
+
+/// [`QftDesignError::SpecInfeasible`] at the first design frequency where no loop value at any
+/// phase meets the bounds together, with the tracking bound given the whole allowed spread (no
+/// prefilter reserve), so that the verdict holds for every controller.
+fn spec_infeasibility(setup: &Setup, specs: &Specs, o: &Options) -> Option<QftDesignError> {
+    setup.design_templates.iter().find_map(|t| {
+        let mut list = vec![PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }];
+        list.extend(point_specs(specs, &o.weights, t.w));
+        let bounds: Vec<Bound> = list.iter().map(|&spec| Bound::new(spec, t, o.phase_step, o.gain_tol_db)).collect();
+        (!jointly_satisfiable(&bounds))
+            .then(|| QftDesignError::SpecInfeasible { frequency: t.w, bounds: bounds.iter().map(|b| b.kind).collect() })
+    })
 }
 
 /// What every attempt of [`design`] shares, whatever its reserve: the plant grid, the dense grid,
@@ -478,6 +497,28 @@ mod tests {
         assert_eq!(default_pair(&crate::qft::specs::PAPER_FREQUENCIES), (1.0, 50.0));
         // Two distinct frequencies even when both targets are nearest the same one.
         assert_eq!(default_pair(&[0.01, 0.02]), (0.02, 0.01));
+    }
+
+    #[test]
+    fn a_spec_no_controller_meets_is_reported_as_such_not_as_a_shaping_failure() {
+        // M = 0.9 asks |L/(1+L)| <= 0.9 of every plant, so |L| below about 19 dB, while the
+        // tracking spread allowed at 0.01 rad/s (0.04 dB) needs a far larger loop gain there.
+        let specs = Specs { m: 0.9, ..Specs::paper() };
+        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).err().expect("no design");
+        match &err {
+            QftDesignError::SpecInfeasible { frequency, bounds } => {
+                assert_eq!(*frequency, 0.01);
+                assert_eq!(bounds, &[BoundKind::Tracking, BoundKind::Stability]);
+            }
+            other => panic!("{other}"),
+        }
+        assert!(err.to_string().contains("no controller of any structure"), "{err}");
+        // M = 1.0 can be met at every design frequency (a loop with phase lead near 0.01 rad/s
+        // keeps Re L > -1/2): what fails is the structure, and the advice says so.
+        let specs = Specs { m: 1.0, ..Specs::paper() };
+        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).err().expect("no PDD2 design");
+        assert!(err.is_shaping_failure(), "{err}");
+        assert!(err.to_string().contains("richer structure") && !err.to_string().contains("loosen"), "{err}");
     }
 
     #[test]

@@ -40,6 +40,15 @@ fn at(field: &str) -> String {
     if field.is_empty() { String::new() } else { format!(" at `{field}`") }
 }
 
+/// Why a richer structure is the advice, not a looser spec (see [`QftDesignError::SpecInfeasible`]).
+const RICHER: &str = " (the specs are not the obstacle: `qft design` reports a spec as infeasible where no loop \
+                      value meets all its bounds together at a design frequency)";
+
+/// The kinds of `bounds`, joined with "and".
+fn kinds(bounds: &[BoundKind]) -> String {
+    bounds.iter().map(BoundKind::to_string).collect::<Vec<_>>().join(" and ")
+}
+
 /// Errors of the QFT design engine ([`super::engine`]): a spec no controller of the structure can
 /// meet, a correction that does not converge, a prefilter that cannot fit the band, or a bad
 /// option. Each names the frequency and the bound involved.
@@ -59,16 +68,25 @@ pub enum QftDesignError {
     /// the bound that rules out the most pairs (`pairs` of them).
     #[error(
         "no {structure} controller meets every bound: the {bound} bound at {frequency} rad/s rules \
-         out {pairs} phase pairs; loosen that spec or choose a richer structure"
+         out {pairs} phase pairs; a controller of a richer structure is needed{RICHER}"
     )]
     StructureInfeasible { structure: String, frequency: f64, bound: BoundKind, pairs: usize },
     /// Every controller meeting the bounds leaves the nominal closed loop unstable: to meet them
     /// the loop passes above the `bound` at `frequency` rad/s near -180 degrees, around `-1`.
     #[error(
         "every {structure} controller that meets the bounds makes the nominal closed loop unstable: it \
-         passes above the {bound} bound at {frequency} rad/s, encircling -1; loosen that spec"
+         passes above the {bound} bound at {frequency} rad/s, encircling -1; a controller of a richer \
+         structure is needed{RICHER}"
     )]
     NominallyUnstable { structure: String, frequency: f64, bound: BoundKind },
+    /// At a design frequency no loop value, at any phase, meets the `bounds` together, though
+    /// each alone can be met: no controller of any structure meets these specs.
+    #[error(
+        "at {frequency} rad/s no loop value at any phase meets the {} bounds together: no controller of \
+         any structure meets these specs; loosen one of them there",
+        kinds(.bounds)
+    )]
+    SpecInfeasible { frequency: f64, bounds: Vec<BoundKind> },
     /// The dense-frequency correction still finds a violation after its last iteration.
     #[error(
         "the {bound} bound is still violated at {frequency} rad/s by {excess_db} dB after {iterations} \
