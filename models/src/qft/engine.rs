@@ -504,7 +504,7 @@ mod tests {
         // M = 0.9 asks |L/(1+L)| <= 0.9 of every plant, so |L| below about 19 dB, while the
         // tracking spread allowed at 0.01 rad/s (0.04 dB) needs a far larger loop gain there.
         let specs = Specs { m: 0.9, ..Specs::paper() };
-        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).err().expect("no design");
+        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).expect_err("no design");
         match &err {
             QftDesignError::SpecInfeasible { frequency, bounds } => {
                 assert_eq!(*frequency, 0.01);
@@ -516,7 +516,7 @@ mod tests {
         // M = 1.0 can be met at every design frequency (a loop with phase lead near 0.01 rad/s
         // keeps Re L > -1/2): what fails is the structure, and the advice says so.
         let specs = Specs { m: 1.0, ..Specs::paper() };
-        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).err().expect("no PDD2 design");
+        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).expect_err("no PDD2 design");
         assert!(err.is_shaping_failure(), "{err}");
         assert!(err.to_string().contains("richer structure") && !err.to_string().contains("loosen"), "{err}");
     }
