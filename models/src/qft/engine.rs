@@ -262,34 +262,49 @@ pub fn design(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Resul
     let clock = Instant::now();
     let setup = Setup::new(uncertainty, specs, o);
     time.templates += clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let point_bounds = PointBounds::new(&setup, specs, o)?;
+    time.bounds += clock.elapsed().as_secs_f64();
     let mut last = None;
     for factor in RESERVE_STEPS {
         let attempt = Options { reserve: o.reserve * factor, ..o.clone() };
-        match design_with_reserve(&setup, specs, &attempt, &mut time) {
+        match design_with_reserve(&setup, &point_bounds, specs, &attempt, &mut time) {
             Err(e) if e.is_shaping_failure() => last = Some(e),
             result => return result,
         }
     }
-    let last = last.expect("RESERVE_STEPS is not empty");
-    // A shaping failure of the structure is not a spec no controller can meet, unless the
-    // bounds themselves exclude every loop value somewhere.
-    if matches!(last, QftDesignError::EmptyBound { .. }) {
-        return Err(last);
-    }
-    Err(spec_infeasibility(&setup, specs, o).unwrap_or(last))
+    Err(last.expect("RESERVE_STEPS is not empty"))
 }
 
-/// [`QftDesignError::SpecInfeasible`] at the first design frequency where no loop value at any
-/// phase meets the bounds together, with the tracking bound given the whole allowed spread (no
-/// prefilter reserve), so that the verdict holds for every controller.
-fn spec_infeasibility(setup: &Setup, specs: &Specs, o: &Options) -> Option<QftDesignError> {
-    setup.design_templates.iter().find_map(|t| {
-        let mut list = vec![PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }];
-        list.extend(point_specs(specs, &o.weights, t.w));
-        let bounds: Vec<Bound> = list.iter().map(|&spec| Bound::new(spec, t, o.phase_step, o.gain_tol_db)).collect();
-        (!jointly_satisfiable(&bounds))
-            .then(|| QftDesignError::SpecInfeasible { frequency: t.w, bounds: bounds.iter().map(|b| b.kind).collect() })
-    })
+/// The bounds of the single-plant specs (stability and any weighted spec) at the design and guard
+/// frequencies: the same for every prefilter reserve, so computed once.
+struct PointBounds {
+    design: Vec<Vec<Bound>>,
+    guard: Vec<Bound>,
+}
+
+impl PointBounds {
+    fn new(setup: &Setup, specs: &Specs, o: &Options) -> Result<PointBounds, QftDesignError> {
+        let of = |templates: &[Template]| -> Result<Vec<Vec<Bound>>, QftDesignError> {
+            templates.iter().map(|t| bounds_for(t, &point_specs(specs, &o.weights, t.w), o)).collect()
+        };
+        let guard = of(&setup.guard_templates)?.into_iter().flatten().collect();
+        Ok(PointBounds { design: of(&setup.design_templates)?, guard })
+    }
+}
+
+/// Fails with [`QftDesignError::SpecInfeasible`] when no loop value at any phase meets `point`
+/// (the single-plant bounds at `t`'s frequency) together with the tracking bound there, given the
+/// whole allowed spread (no prefilter reserve), so that the verdict holds for every controller.
+/// Called only where the reserve's tighter tracking bound already leaves no overlap, so a design
+/// pays for the extra bound only then.
+fn check_spec_feasible(t: &Template, point: &[Bound], specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
+    let mut together = bounds_for(t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o)?;
+    together.extend(point.iter().cloned());
+    if jointly_satisfiable(&together) {
+        return Ok(());
+    }
+    Err(QftDesignError::SpecInfeasible { frequency: t.w, bounds: together.iter().map(|b| b.kind).collect() })
 }
 
 /// What every attempt of [`design`] shares, whatever its reserve: the plant grid, the dense grid,
@@ -322,22 +337,25 @@ impl Setup {
 /// [`design`] with `o.reserve` alone, adding the time of each stage to `time`.
 fn design_with_reserve(
     setup: &Setup,
+    point_bounds: &PointBounds,
     specs: &Specs,
     o: &Options,
     time: &mut Timings,
 ) -> Result<Outcome, QftDesignError> {
-    let Setup { plants, nominal, dense, design_templates, guard_templates } = setup;
+    let Setup { plants, nominal, dense, design_templates, .. } = setup;
     let freqs = &specs.frequencies;
     let clock = Instant::now();
     let mut bounds = Vec::new();
-    for t in design_templates {
-        let mut list = vec![PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, t.w) }];
-        list.extend(point_specs(specs, &o.weights, t.w));
-        bounds.extend(bounds_for(t, &list, o)?);
+    for (t, point) in design_templates.iter().zip(&point_bounds.design) {
+        let tracking = PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, t.w) };
+        let mut here = bounds_for(t, &[tracking], o)?;
+        here.extend(point.iter().cloned());
+        if !jointly_satisfiable(&here) {
+            check_spec_feasible(t, point, specs, o)?;
+        }
+        bounds.extend(here);
     }
-    for t in guard_templates {
-        bounds.extend(bounds_for(t, &point_specs(specs, &o.weights, t.w), o)?);
-    }
+    bounds.extend(point_bounds.guard.iter().cloned());
     time.bounds += clock.elapsed().as_secs_f64();
 
     let pair = o.pair.unwrap_or_else(|| default_pair(freqs));
