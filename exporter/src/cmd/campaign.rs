@@ -40,6 +40,7 @@ use models::plant::{Param, UncertaintyBox, latin_hypercube, vertices};
 use models::step_info::StepInfo;
 use rayon::prelude::*;
 
+use super::CommandError;
 use super::inputs::{InputError, StepArgs, design, uncertainty};
 use crate::write::campaign::{Kind, Outcome, Sample, Settings, campaign_html, summary, write_csv};
 use crate::write::fmu::export_fmus;
@@ -77,18 +78,6 @@ pub struct Args {
     /// Output folder, created if missing.
     #[arg(long, value_name = "DIR", default_value = "campaign")]
     out: PathBuf,
-}
-
-/// A failure of `qft campaign`.
-#[derive(Debug, thiserror::Error)]
-pub enum CampaignError {
-    #[error(transparent)]
-    Input(#[from] InputError),
-    #[error(transparent)]
-    Write(#[from] WriteError),
-    /// The exported FMUs could not be loaded.
-    #[error(transparent)]
-    Host(#[from] HostError),
 }
 
 /// The plan: `n` Latin hypercube samples of the box from `seed`, then the box's vertices if
@@ -208,7 +197,7 @@ impl Failures {
 struct Scratch(PathBuf);
 
 impl Scratch {
-    fn new() -> Result<Scratch, CampaignError> {
+    fn new() -> Result<Scratch, CommandError> {
         use std::os::unix::fs::DirBuilderExt;
         let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
         let dir = std::env::temp_dir().join(format!("qft-campaign-{}-{nanos:x}", std::process::id()));
@@ -229,7 +218,7 @@ fn run_plan(
     fmus: &Path,
     plant_fmu: &str,
     step: &StepArgs,
-) -> Result<(Vec<Outcome>, Failures), CampaignError> {
+) -> Result<(Vec<Outcome>, Failures), CommandError> {
     let scratch = Scratch::new()?;
     let load = |name: &str| -> Result<Fmu, HostError> {
         Fmu::load(&unpack(&fmus.join(format!("{name}.fmu")), &scratch.0.join(name))?)
@@ -268,7 +257,7 @@ fn write_file(
     Ok(())
 }
 
-pub fn run(args: &Args) -> Result<ExitCode, CampaignError> {
+pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
     check(args)?;
     let (design, uncertainty) = (design(&args.design)?, uncertainty(args.plant.as_deref())?);
     let s = Settings {

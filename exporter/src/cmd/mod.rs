@@ -15,13 +15,17 @@ pub mod step;
 use inputs::InputError;
 
 use crate::write::output::WriteError;
+use exporter::host::HostError;
 
-/// A failure of a command that reads a design or a plant and writes files: an input it cannot
-/// use, or a file it cannot write.
+/// A failure of a command: an input it cannot use, a file it cannot write, or (`qft campaign`)
+/// exported FMUs it cannot load.
 #[derive(Debug, thiserror::Error)]
 pub enum CommandError {
     #[error(transparent)]
     Input(#[from] InputError),
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// The exported FMUs could not be loaded.
+    #[error(transparent)]
+    Host(#[from] HostError),
 }
