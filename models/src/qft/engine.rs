@@ -288,8 +288,9 @@ impl PointBounds {
         let of = |templates: &[Template]| -> Result<Vec<Vec<Bound>>, QftDesignError> {
             templates.iter().map(|t| bounds_for(t, &point_specs(specs, &o.weights, t.w), o)).collect()
         };
-        let guard = of(&setup.guard_templates)?.into_iter().flatten().collect();
-        Ok(PointBounds { design: of(&setup.design_templates)?, guard })
+        // The design frequencies first: an empty bound there is named before any at a guard frequency.
+        let design = of(&setup.design_templates)?;
+        Ok(PointBounds { design, guard: of(&setup.guard_templates)?.into_iter().flatten().collect() })
     }
 }
 
