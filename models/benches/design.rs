@@ -1,31 +1,58 @@
-//! Benchmark of the QFT design engine (`qft design` defaults): the paper's actuator over the full
-//! 3^10 = 59049-plant grid, 2000 dense frequencies. Prints the time of each stage (templates,
-//! bounds, shaping, prefilter, verify) for the best of three runs. Target: under 5 s in all.
+//! Benchmark of the QFT design engine (`qft design` defaults) on the paper's actuator and on
+//! every benchmark plant in `plants/`: the full 3^10 = 59049-plant grid, 2000 dense frequencies.
+//! Prints one row per plant for the best of three runs: the structure found, its order and cost,
+//! and the time of each stage. Targets: the paper's actuator under 2 s, every other plant under
+//! 10 s.
 //!
-//! Run: `cargo bench -p models --bench design`
+//! Run: `cargo bench -p models --bench design` (`-- NAME` for the plants whose file name
+//! contains NAME).
+
+use std::path::Path;
 
 use models::plant::UncertaintyBox;
-use models::qft::engine::{Options, Timings, design};
+use models::qft::engine::{Options, Outcome, design};
 use models::qft::specs::Specs;
 
 fn main() {
-    let (uncertainty, specs, options) = (UncertaintyBox::paper(), Specs::paper(), Options::default());
-    let runs: Vec<Timings> = (0..3)
-        .map(|_| design(&uncertainty, &specs, &options).expect("the paper's actuator has a design").timings)
-        .collect();
-    let best = runs.iter().min_by(|a, b| a.total().total_cmp(&b.total())).expect("three runs");
-    println!("qft design: 59049 plants, 2000 dense frequencies, {} threads", rayon::current_num_threads());
-    println!("| stage     | seconds |");
-    println!("|-----------|---------|");
-    for (stage, t) in [
-        ("templates", best.templates),
-        ("bounds", best.bounds),
-        ("shaping", best.shaping),
-        ("prefilter", best.prefilter),
-        ("verify", best.verify),
-        ("total", best.total()),
-    ] {
-        println!("| {stage:<9} | {t:7.3} |");
+    let filter = std::env::args().skip(1).find(|a| !a.starts_with('-')).unwrap_or_default();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../plants");
+    let mut plants = vec![("default (paper)".to_string(), UncertaintyBox::paper(), 2.0)];
+    let mut files: Vec<_> = std::fs::read_dir(&dir).expect("plants/").map(|e| e.unwrap().path()).collect();
+    files.sort();
+    for f in files.into_iter().filter(|f| f.extension().is_some_and(|e| e == "toml")) {
+        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&f).expect("a benchmark plant file");
+        plants.push((name, UncertaintyBox::from_toml_str(&text).expect("a benchmark plant file"), 10.0));
     }
-    println!("target: under 5 s: {}", if best.total() < 5.0 { "met" } else { "NOT MET" });
+    println!("qft design: 59049 plants, 2000 dense frequencies, {} threads, best of 3", rayon::current_num_threads());
+    println!(
+        "| plant | structure | order | cost V/N | reserve | templates | bounds | shaping | prefilter | verify | total s | target |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, uncertainty, target) in plants.iter().filter(|p| p.0.contains(&filter)) {
+        let runs: Vec<Result<Outcome, String>> = (0..3)
+            .map(|_| design(uncertainty, &Specs::paper(), &Options::default()).map_err(|e| e.to_string()))
+            .collect();
+        let best =
+            runs.iter().filter_map(|r| r.as_ref().ok()).min_by(|a, b| a.timings.total().total_cmp(&b.timings.total()));
+        let Some(o) = best else {
+            println!("| {name} | no design: {} |", runs[0].as_ref().unwrap_err());
+            continue;
+        };
+        let t = &o.timings;
+        println!(
+            "| {name} | {} | {} | {:.3e} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | < {target} s: {} |",
+            o.structure.name,
+            o.structure.order(),
+            o.cost,
+            o.reserve,
+            t.templates,
+            t.bounds,
+            t.shaping,
+            t.prefilter,
+            t.verify,
+            t.total(),
+            if t.total() < *target { "met" } else { "NOT MET" }
+        );
+    }
 }

@@ -41,7 +41,7 @@ use models::step_info::StepInfo;
 use rayon::prelude::*;
 
 use super::CommandError;
-use super::inputs::{InputError, StepArgs, design, uncertainty};
+use super::inputs::{InputError, StepArgs, design, thread_pool, uncertainty};
 use crate::write::campaign::{Kind, Outcome, Sample, Settings, campaign_html, summary, write_csv};
 use crate::write::fmu::export_fmus;
 use crate::write::output::{WriteError, write_atomic, write_error};
@@ -88,9 +88,6 @@ fn draw_plan(uncertainty: &UncertaintyBox, n: usize, seed: u64, with_vertices: b
     lhs.chain(corners.into_iter().map(|plant| Sample { kind: Kind::Vertex, plant })).collect()
 }
 
-/// The most worker threads `--threads` may ask for.
-const MAX_THREADS: usize = 1024;
-
 /// Refuses flag values that cannot give a meaningful run, naming the flag.
 fn check(args: &Args) -> Result<(), InputError> {
     let flag = |flag, value: String, allowed| Err(InputError::Flag { flag, value, allowed });
@@ -103,9 +100,6 @@ fn check(args: &Args) -> Result<(), InputError> {
     }
     if args.samples == 0 && args.no_vertices {
         return flag("samples", "0".into(), "with --no-vertices the plan needs at least one sample");
-    }
-    if let Some(n) = args.threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
-        return flag("threads", n.to_string(), "give 1 to 1024 threads, or leave it out for one per core");
     }
     if args.step.steps() == 0 {
         return flag("t-end", args.step.t_end.to_string(), "give an end time of at least one --dt step");
@@ -273,13 +267,7 @@ pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
     };
     let plan = draw_plan(&uncertainty, args.samples, args.seed, s.vertices);
     // Built before anything is written, so a pool the system refuses leaves no files behind.
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build().map_err(|_| {
-        InputError::Flag {
-            flag: "threads",
-            value: args.threads.map_or("(one per core)".into(), |n| n.to_string()),
-            allowed: "the system refused to start that many threads; give fewer",
-        }
-    })?;
+    let pool = thread_pool(args.threads)?;
     let fmus = args.out.join("fmus");
     export_fmus(&design, &uncertainty, &fmus)?;
     // The results of an earlier campaign in this folder would not match the new plan.

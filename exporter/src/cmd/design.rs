@@ -6,13 +6,39 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use std::sync::LazyLock;
+
+use clap::builder::PossibleValue;
 use models::lti::tf::Tf;
-use models::qft::engine::{self, Options, Outcome};
-use models::qft::shaping::Structure;
+use models::qft::design::Design;
+use models::qft::engine::{self, BUDGET, Choice, Options, Outcome};
+use models::qft::structures::{LIBRARY, high_frequency_gain};
 
 use super::CommandError;
-use super::inputs::{InputError, PlantArgs, design};
+use super::inputs::{InputError, PlantArgs, design, thread_pool};
 use crate::write::output::write_atomic;
+
+/// `--structure`: `auto` or a structure of the library, by name.
+#[derive(Debug, Clone, Copy)]
+pub struct StructureArg(pub Choice);
+
+/// `auto`, then the library in its order.
+static STRUCTURE_ARGS: LazyLock<Vec<StructureArg>> = LazyLock::new(|| {
+    std::iter::once(StructureArg(Choice::Auto)).chain(LIBRARY.iter().map(|s| StructureArg(Choice::One(s)))).collect()
+});
+
+impl clap::ValueEnum for StructureArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        STRUCTURE_ARGS.as_slice()
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(match self.0 {
+            Choice::Auto => PossibleValue::new("auto").help("every structure below in turn, simplest first"),
+            Choice::One(s) => PossibleValue::new(s.name).help(s.summary),
+        })
+    }
+}
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -31,9 +57,18 @@ pub struct Args {
     /// Robust stability bound on |L/(1+L)|, replacing the specs' M.
     #[arg(long, value_name = "M")]
     m: Option<f64>,
-    /// Controller structure: `pdd2` (the paper's, pole at 130 rad/s) or `pid`.
-    #[arg(long, value_name = "pdd2|pid", default_value = "pdd2")]
-    structure: String,
+    /// Controller structure, from the library.
+    #[arg(long, value_enum, default_value = "auto")]
+    structure: StructureArg,
+    /// Seconds the search may take over all structures.
+    #[arg(long, value_name = "SECONDS", default_value_t = BUDGET)]
+    budget: f64,
+    /// Seed of the search: the same seed gives the same design, bit for bit.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    seed: u64,
+    /// Worker threads; default: one per core. The design does not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
     /// Prefilter order (raised automatically if no fit of that order exists).
     #[arg(long, value_name = "N", default_value_t = 3)]
     order: usize,
@@ -53,11 +88,10 @@ pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
     if !(1..=8).contains(&args.order) {
         return Err(flag("order", args.order, "give a prefilter order from 1 to 8"));
     }
-    let structure = match args.structure.as_str() {
-        "pdd2" => Structure::PAPER,
-        "pid" => Structure::Pid,
-        other => return Err(flag("structure", other, "choose pdd2 or pid")),
-    };
+    if !(args.budget > 0.0 && args.budget.is_finite()) {
+        return Err(flag("budget", args.budget, "give a finite number of seconds greater than 0"));
+    }
+    let pool = thread_pool(args.threads)?;
     let plant = PlantArgs { plant: args.plant.clone(), vary: String::new(), points: args.grid };
     let uncertainty = plant.uncertainty()?;
     let mut specs = design(&args.specs)?.specs;
@@ -67,8 +101,15 @@ pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
         }
         specs.m = m;
     }
-    let options = Options { points: args.grid, structure, prefilter_order: args.order, ..Options::default() };
-    let outcome = match engine::design(&uncertainty, &specs, &options) {
+    let options = Options {
+        points: args.grid,
+        structure: args.structure.0,
+        seed: args.seed,
+        budget: args.budget,
+        prefilter_order: args.order,
+        ..Options::default()
+    };
+    let outcome = match pool.install(|| engine::design(&uncertainty, &specs, &options)) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("qft: design failed: {e}");
@@ -121,25 +162,29 @@ fn verdict(ok: bool) -> &'static str {
 /// The readable summary.
 fn summary(o: &Outcome, out: &std::path::Path) -> String {
     let a = &o.analysis;
-    let [k1, k2, k3] = o.k;
     let mut s =
         format!("QFT design over {} plants, {} dense frequencies; written to {}\n\n", o.plants, a.dense, out.display());
-    s += &format!("controller K(s) = ({k1:.6e} + {k2:.6e} s + {k3:.6e} s^2) Kf(s)\n");
-    let lead_lag = &o.lead_lag;
-    s += &if lead_lag.den.degree() == 0 {
-        "  Kf(s): the structure's fixed factor, no lead/lag added\n".to_string()
-    } else {
-        let corner = |p: &models::lti::poly::Poly| 1.0 / p.leading();
-        format!(
-            "  Kf(s): the structure's fixed factor times the added {} (s/{:.4} + 1)/(s/{:.4} + 1)\n",
-            if corner(&lead_lag.num) < corner(&lead_lag.den) { "lead" } else { "lag" },
-            corner(&lead_lag.num),
-            corner(&lead_lag.den)
-        )
-    };
     s += &format!(
-        "  phase pair {:.3} deg at {} rad/s, {:.3} deg at {} rad/s\n",
-        o.phases.0, o.pair.0, o.phases.1, o.pair.1
+        "controller structure {} (order {}): {}\n",
+        o.structure.name,
+        o.structure.order(),
+        o.structure.summary
+    );
+    if !o.tried.is_empty() {
+        s += &format!("  tried first, no design: {}\n", o.tried.join(", "));
+    }
+    s += &format!("  loop gain k = {:.6e}\n", o.gain);
+    for (factor, values) in o.structure.split(&o.values) {
+        let names = factor.variables().iter().map(|v| v.name());
+        let values: Vec<String> = names.zip(values).map(|(n, v)| format!("{n} = {v:.6}")).collect();
+        if !values.is_empty() {
+            s += &format!("  {}: {}\n", factor.name(), values.join(", "));
+        }
+    }
+    s += &format!(
+        "  cost (high-frequency gain of K) {:.4e} V/N; the paper's K: {:.4e} V/N\n",
+        o.cost,
+        paper_cost(&o.design)
     );
     s += &tf_text("  K", &o.design.controller);
     s += &roots_text(&o.design.controller);
@@ -152,9 +197,11 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
     s += &roots_text(&o.design.prefilter);
     let corrections: Vec<String> = o.corrections.iter().map(|(w, k)| format!("{w:.3} rad/s ({k:?})")).collect();
     s += &format!(
-        "dense-grid corrections: {}\n\n",
-        if corrections.is_empty() { "none".into() } else { corrections.join(", ") }
+        "dense-grid corrections: {}; stability witnesses: {}\n",
+        if corrections.is_empty() { "none".into() } else { corrections.join(", ") },
+        o.witnesses.len()
     );
+    s += &format!("search: {} generations, {} shapes scored\n\n", o.generations, o.evaluations);
     s += "  w rad/s |  spread  allowed     margin | |FT|max    |Bu|     margin | |FT|min    |Bl|     margin\n";
     s += "----------+-----------------------------+----------------------------+---------------------------\n";
     for i in 0..a.frequencies.len() {
@@ -209,10 +256,19 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
 fn summary_json(o: &Outcome, out: &std::path::Path) -> serde_json::Value {
     serde_json::json!({
         "out": out.display().to_string(),
-        "k": o.k,
-        "lead_lag": o.lead_lag.to_data(),
-        "phases": [o.phases.0, o.phases.1],
-        "pair": [o.pair.0, o.pair.1],
+        "structure": o.structure.name,
+        "order": o.structure.order(),
+        "tried": o.tried,
+        "factors": o.structure.split(&o.values).into_iter().map(|(f, x)| serde_json::json!({
+            "factor": f.name(),
+            "values": f.variables().iter().map(|v| v.name()).zip(x).map(|(n, v)| (n.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+        })).collect::<Vec<_>>(),
+        "gain": o.gain,
+        "cost": o.cost,
+        "paper_cost": paper_cost(&o.design),
+        "generations": o.generations,
+        "evaluations": o.evaluations,
+        "witnesses": o.witnesses.len(),
         "controller": o.design.controller.to_data(),
         "prefilter": o.design.prefilter.to_data(),
         "prefilter_order": o.prefilter_order,
@@ -223,4 +279,9 @@ fn summary_json(o: &Outcome, out: &std::path::Path) -> serde_json::Value {
         "analysis": o.analysis,
         "timings": o.timings,
     })
+}
+
+/// The high-frequency gain of the paper's K (V/N), measured as the design's cost is.
+fn paper_cost(d: &Design) -> f64 {
+    high_frequency_gain(&Design::paper().controller, engine::search_range(&d.specs))
 }

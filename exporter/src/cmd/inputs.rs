@@ -147,3 +147,24 @@ pub fn design(spec: &str) -> Result<Design, InputError> {
         })?,
     })
 }
+
+/// The most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
+/// The rayon pool of `--threads` (one thread per core when `None`): 1 to [`MAX_THREADS`], and one
+/// the system agrees to start.
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, InputError> {
+    let value = threads.map_or("(one per core)".into(), |n| n.to_string());
+    if threads.is_some_and(|n| !(1..=MAX_THREADS).contains(&n)) {
+        return Err(InputError::Flag {
+            flag: "threads",
+            value,
+            allowed: "give 1 to 1024 threads, or leave it out for one per core",
+        });
+    }
+    rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build().map_err(|_| InputError::Flag {
+        flag: "threads",
+        value,
+        allowed: "the system refused to start that many threads; give fewer",
+    })
+}

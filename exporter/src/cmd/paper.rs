@@ -7,7 +7,7 @@ use models::plant::{Param, UncertaintyBox, grid};
 use models::qft::analysis::{analyze, dense_grid};
 use models::qft::design::Design;
 use models::qft::engine::{self, Options};
-use models::qft::shaping::Structure;
+use models::qft::shaping::PaperStructure;
 use models::qft::specs::Specs;
 use models::qft::templates::{Template, high_frequency_spread, polygon_area};
 use serde::Serialize;
@@ -174,7 +174,7 @@ fn report() -> Report {
 
     // The optimised PDD2 gains with the paper's structure and design frequencies.
     let options = Options::default();
-    let shaped = engine::shape_at_design_frequencies(&uncertainty, &specs, Structure::PAPER, &options);
+    let shaped = engine::shape_at_design_frequencies(&uncertainty, &specs, PaperStructure::PAPER, &options);
     let k = shaped.as_ref().map_or([f64::NAN; 3], |s| s.k);
     for (i, name) in ["k1", "k2", "k3"].iter().enumerate() {
         // "Close": within 10 % of the paper's value.
@@ -188,7 +188,7 @@ fn report() -> Report {
     }
 
     // PID against the same bound set as the PDD2 gains above.
-    let pid = engine::shape_at_design_frequencies(&uncertainty, &specs, Structure::Pid, &options);
+    let pid = engine::shape_at_design_frequencies(&uncertainty, &specs, PaperStructure::Pid, &options);
     let (pid_text, pid_infeasible) = match &pid {
         Ok(s) => (
             format!(
@@ -249,8 +249,8 @@ fn report() -> Report {
         ),
         "PID: the paper found no PID meeting its bounds. Against the same bounds as the PDD2 gains, ours finds \
          one: the PID numerator k1 + k2 s + k3 s^2 over s is the PDD2's without the pole at 130 rad/s, so it has \
-         more phase lead at every frequency. What rules PID out here is that it is improper; `qft design \
-         --structure pid` refuses it for that reason."
+         more phase lead at every frequency. What rules PID out here is that it is improper: `qft design` \
+         has no PID in its library of structures; with its derivative filter pole it is the library's `pdd2`."
             .into(),
     ];
     Report { figures, templates, pid: pid_text, pid_infeasible, notes }

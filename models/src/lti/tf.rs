@@ -85,6 +85,13 @@ impl Tf {
         Tf { num: self.num.mul(&other.num), den: self.den.mul(&other.den) }
     }
 
+    /// True when the unity-feedback loop of `self` and `controller` (`self` the plant) has every
+    /// closed-loop pole in the open left half plane: the roots of `den_g den_k + num_g num_k`.
+    pub fn feedback_is_stable(&self, controller: &Tf) -> bool {
+        let characteristic = self.den.mul(&controller.den).add(&self.num.mul(&controller.num));
+        characteristic.roots().is_ok_and(|r| r.iter().all(|z| z.re < 0.0))
+    }
+
     /// `self + other` (the two blocks in parallel).
     pub fn parallel(&self, other: &Tf) -> Tf {
         Tf { num: self.num.mul(&other.den).add(&other.num.mul(&self.den)), den: self.den.mul(&other.den) }

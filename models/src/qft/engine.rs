@@ -9,13 +9,14 @@
 //!    guard frequencies. The tracking bounds ask for `(1 - reserve)` of the allowed spread, so
 //!    that the prefilter has a band of at least `reserve` times the allowed spread to fit in:
 //!    at 0.01 rad/s the whole allowed spread is 3e-5 dB.
-//! 3. **Loop shaping** ([`crate::qft::shaping`]): the cheapest controller of the structure.
+//! 3. **Loop shaping** ([`crate::qft::search`]): the cheapest controller of the structure, its
+//!    shape searched globally, its gain exact from the bounds.
 //! 4. **Dense check and correction**: the loop is analysed over the whole plant grid
 //!    ([`crate::qft::analysis::analyze`], the analysis `qft analyze` runs) on the dense grid. Where
 //!    `|L/(1+L)|` exceeds `M`, or where the closed-loop spread leaves the prefilter no band
 //!    (a dense frequency where the spread exceeds `(1 - reserve/2)` of the allowed), that
 //!    frequency gets its own template and bound and the loop is shaped again, until nothing is
-//!    violated (at most `max_corrections` times).
+//!    violated (at most `max_corrections` times); the search resumes from its last population.
 //! 5. **Prefilter** ([`crate::qft::prefilter`]): bands from the closed-loop extremes over the plant
 //!    grid at the design and dense frequencies, LP fit.
 //! 6. **Verify**: the full analysis of `K` and `F` (tracking, `|F T|` within the bounds, `M` on
@@ -25,9 +26,13 @@
 //! Where no loop can be shaped (steps 3-4 fail), the whole design is tried again with half and
 //! then a quarter of the reserve ([`RESERVE_STEPS`]): a plant with a wider uncertainty may be
 //! served by a loop that takes more of the allowed spread, if the prefilter still fits in the
-//! band that is left. The outcome says which reserve it was made with.
+//! band that is left. Where no reserve serves, the next structure of the library
+//! ([`crate::qft::structures::LIBRARY`], simplest first) is tried, within the time budget. The
+//! outcome says which structure and reserve the design was made with.
 
 use std::time::Instant;
+
+use rayon::prelude::*;
 
 use crate::lti::tf::{Tf, logspace};
 use crate::plant::{Param, Plant, UncertaintyBox, grid};
@@ -36,13 +41,15 @@ use crate::qft::analysis::{Analysis, analyze, dense_grid};
 use crate::qft::bounds::{Bound, BoundKind, PointSpec, jointly_satisfiable};
 use crate::qft::design::Design;
 use crate::qft::prefilter::{self, Band};
-use crate::qft::shaping::{self, Shaped, Structure};
+use crate::qft::search::{self, Problem, Score, Searched, Settings};
+use crate::qft::shaping::{self, PaperStructure, Shaped};
 use crate::qft::specs::Specs;
+use crate::qft::structures::{LIBRARY, Structure};
 use crate::qft::templates::Template;
 
 /// Guard frequencies for robust stability, log-spaced from the first design frequency to the
 /// top of the dense grid.
-pub const GUARD_FREQUENCIES: usize = 60;
+pub const GUARD_FREQUENCIES: usize = 120;
 
 /// Dense frequencies of the tracking and prefilter check, log-spaced from the first to the last
 /// design frequency: the range the tracking spec is given for. Above it the closed-loop spread
@@ -60,12 +67,38 @@ pub struct Weights {
     pub control_effort: Option<Tf>,
 }
 
+/// Which structures the engine tries.
+#[derive(Debug, Clone, Copy)]
+pub enum Choice {
+    /// Every structure of the library, simplest first, until one gives a design.
+    Auto,
+    /// This one alone.
+    One(&'static Structure),
+}
+
+impl Choice {
+    pub fn structures(&self) -> Vec<&'static Structure> {
+        match *self {
+            Choice::Auto => LIBRARY.iter().collect(),
+            Choice::One(s) => vec![s],
+        }
+    }
+}
+
+/// The default time budget of the search, seconds.
+pub const BUDGET: f64 = 60.0;
+
 /// Settings of the engine; [`Options::default`] is the paper's procedure.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Options {
     /// Grid points per parameter (all ten vary).
     pub points: usize,
-    pub structure: Structure,
+    pub structure: Choice,
+    /// Seed of the search's random numbers: the same seed gives the same design.
+    pub seed: u64,
+    /// Seconds the search may take over all structures; past it the engine stops with the best
+    /// candidate so far (the only way the outcome can depend on the machine's speed).
+    pub budget: f64,
     /// Phase grid of the bounds and of the phase-pair search, degrees.
     pub phase_step: f64,
     /// Gain tolerance of the tracking bounds, dB.
@@ -76,7 +109,8 @@ pub struct Options {
     pub dense: usize,
     /// Fraction of the allowed tracking spread left to the prefilter.
     pub reserve: f64,
-    /// Frequencies of the phase pair; `None` picks them (see [`default_pair`]).
+    /// Frequencies of the phase pair of the paper's shaping (`qft paper`); `None` picks them
+    /// (see [`default_pair`]).
     pub pair: Option<(f64, f64)>,
     /// Corrections allowed after the first shaping; with 0, any violation the dense check finds
     /// is an error.
@@ -88,7 +122,9 @@ impl Default for Options {
     fn default() -> Options {
         Options {
             points: 3,
-            structure: Structure::PAPER,
+            structure: Choice::Auto,
+            seed: 0,
+            budget: BUDGET,
             phase_step: 1.0,
             gain_tol_db: 0.1,
             prefilter_order: 3,
@@ -121,15 +157,23 @@ impl Timings {
 #[derive(Debug, Clone)]
 pub struct Outcome {
     pub design: Design,
-    /// Numerator gains `(k1, k2, k3)`.
-    pub k: [f64; 3],
-    /// The lead/lag the engine added to the structure (gain 1 if none).
-    pub lead_lag: Tf,
-    /// The phase pair the controller was found at, and its frequencies.
-    pub phases: (f64, f64),
-    pub pair: (f64, f64),
+    /// The structure of the controller, and the structures tried before it.
+    pub structure: &'static Structure,
+    pub tried: Vec<&'static str>,
+    /// The factors' variable values (rad/s, dampings), in the structure's order.
+    pub values: Vec<f64>,
+    /// The loop gain in front of the unit-gain shape.
+    pub gain: f64,
+    /// The controller's high-frequency gain, V/N ([`crate::qft::structures::high_frequency_gain`]).
+    pub cost: f64,
+    /// Generations and score evaluations of the search, over every attempt.
+    pub generations: usize,
+    pub evaluations: usize,
     /// Frequencies the correction added, with the kind of bound added there.
     pub corrections: Vec<(f64, BoundKind)>,
+    /// Plants of the grid the correction made stability witnesses (unstable plants the bounds
+    /// did not see; see [`crate::qft::search`]).
+    pub witnesses: Vec<Plant>,
     pub prefilter_order: usize,
     /// The final analysis on the design frequencies and the dense grid.
     pub analysis: Analysis,
@@ -188,6 +232,9 @@ fn check_options(specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
     if !(o.reserve > 0.0 && o.reserve < 1.0) {
         return bad("reserve", o.reserve, "in (0, 1)");
     }
+    if !(o.budget > 0.0 && o.budget.is_finite()) {
+        return bad("budget", o.budget, "a finite number of seconds greater than 0");
+    }
     Ok(())
 }
 
@@ -245,19 +292,22 @@ fn dense_violation(
         .map(|(w, excess)| (w, BoundKind::Tracking, excess))
 }
 
-/// The reserves tried in turn, as fractions of [`Options::reserve`], when the loop cannot be
-/// shaped with the one asked for. A smaller reserve asks less of the loop (more of the allowed
-/// spread for `|T|`) and leaves the prefilter a narrower band; the final check is the same.
-pub const RESERVE_STEPS: [f64; 3] = [1.0, 0.5, 0.25];
+/// The reserves tried in turn, as fractions of [`Options::reserve`]. A smaller reserve asks less
+/// of the loop (more of the allowed spread for `|T|`, so a cheaper controller) and leaves the
+/// prefilter a narrower band; the final check is the same. So each structure is shaped with the
+/// smallest first, and with a larger one only when the prefilter cannot fit the band the loop
+/// leaves; a structure that cannot be shaped with the smallest cannot with a larger one.
+pub const RESERVE_STEPS: [f64; 3] = [0.25, 0.5, 1.0];
 
-/// Designs `K` and `F` for the uncertainty box `uncertainty` to meet `specs`: with `o.reserve`, and where no loop can be
-/// shaped with it, with the smaller reserves of [`RESERVE_STEPS`]; the error of the last attempt
-/// when none gives a design. The timings add up every attempt.
+/// Designs `K` and `F` for the uncertainty box `uncertainty` to meet `specs`: for each structure
+/// of `o.structure` in turn, with the reserves of [`RESERVE_STEPS`] (times `o.reserve`) while
+/// the prefilter does not fit. The first design found is the result; where none is,
+/// [`QftDesignError::NotFound`] gives the closest candidate of all. The timings add up every
+/// attempt.
 pub fn design(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
     check_options(specs, o)?;
-    if !o.structure.is_proper() {
-        return Err(QftDesignError::ImproperStructure { structure: o.structure.name() });
-    }
+    let start = Instant::now();
+    let deadline = start + std::time::Duration::from_secs_f64(o.budget);
     let mut time = Timings::default();
     let clock = Instant::now();
     let setup = Setup::new(uncertainty, specs, o);
@@ -265,15 +315,107 @@ pub fn design(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Resul
     let clock = Instant::now();
     let point_bounds = PointBounds::new(&setup, specs, o)?;
     time.bounds += clock.elapsed().as_secs_f64();
-    let mut last = None;
-    for factor in RESERVE_STEPS {
-        let attempt = Options { reserve: o.reserve * factor, ..o.clone() };
-        match design_with_reserve(&setup, &point_bounds, specs, &attempt, &mut time) {
-            Err(e) if e.is_shaping_failure() => last = Some(e),
-            result => return result,
+    let (mut tried, mut closest): (Vec<&'static str>, Option<Closest>) = (Vec::new(), None);
+    let (mut out_of_time, mut prefilter_error) = (false, None);
+    let mut previous: Option<(&'static Structure, Vec<f64>)> = None;
+    // The bounds at the design frequencies of each reserve, computed once for every structure.
+    let mut reserve_bounds: [Option<Result<Vec<Bound>, Failure>>; RESERVE_STEPS.len()] = Default::default();
+    for structure in o.structure.structures() {
+        for (i, factor) in RESERVE_STEPS.into_iter().enumerate() {
+            let attempt = Attempt { structure, reserve: o.reserve * factor, deadline };
+            let bounds = reserve_bounds[i].get_or_insert_with(|| {
+                let clock = Instant::now();
+                let b = design_frequency_bounds(&setup, &point_bounds, specs, o, attempt.reserve);
+                time.bounds += clock.elapsed().as_secs_f64();
+                b
+            });
+            // The closest candidate of the structure tried before, where this one extends it.
+            let seeds: Vec<Vec<f64>> =
+                previous.iter().filter_map(|(s, x)| structure.extend(s, x, search_range(specs))).collect();
+            let result = match bounds.clone() {
+                Ok(bounds) => design_with_reserve(&setup, bounds, specs, o, &attempt, &seeds, &mut time),
+                Err(Failure::Shaping(c)) => Err(Failure::Shaping(Closest { structure: structure.name, ..c })),
+                Err(e) => Err(e),
+            };
+            match result {
+                Ok(mut outcome) => {
+                    outcome.tried = tried;
+                    return Ok(outcome);
+                }
+                Err(Failure::Error(e)) => return Err(e),
+                Err(Failure::Shaping(c)) => {
+                    out_of_time |= c.out_of_time;
+                    if !c.values.is_empty() {
+                        previous = Some((structure, c.values.clone()));
+                    }
+                    if closest.as_ref().is_none_or(|b| c.violation_db < b.violation_db) {
+                        closest = Some(c);
+                    }
+                    break;
+                }
+                Err(Failure::Prefilter(e)) => prefilter_error = Some(e),
+            }
+            if out_of_time {
+                break;
+            }
+        }
+        tried.push(structure.name);
+        if out_of_time {
+            break;
         }
     }
-    Err(last.expect("RESERVE_STEPS is not empty"))
+    // A loop was shaped but no reserve left its prefilter a fit in the band: the furthest any
+    // attempt got.
+    if let Some(e) = prefilter_error {
+        return Err(e);
+    }
+    let c = closest.expect("an attempt that fails is a shaping or a prefilter failure");
+    Err(QftDesignError::NotFound {
+        structures: tried.iter().map(|s| s.to_string()).collect(),
+        best: c.structure.into(),
+        frequency: c.frequency,
+        bound: c.bound,
+        violation_db: c.violation_db,
+        seconds: start.elapsed().as_secs_f64(),
+        out_of_time,
+    })
+}
+
+/// One attempt of [`design`]: a structure, a prefilter reserve, and the time it must end by.
+struct Attempt {
+    structure: &'static Structure,
+    reserve: f64,
+    deadline: Instant,
+}
+
+/// How an attempt fails: no loop shaped (the next structure may succeed), with the closest
+/// candidate; a loop shaped whose prefilter does not fit (a larger reserve may leave a wider
+/// band); or an error that ends the design.
+#[derive(Debug, Clone)]
+enum Failure {
+    Shaping(Closest),
+    Prefilter(QftDesignError),
+    Error(QftDesignError),
+}
+
+impl From<QftDesignError> for Failure {
+    fn from(e: QftDesignError) -> Failure {
+        Failure::Error(e)
+    }
+}
+
+/// The candidate of a failed attempt that came closest: the bound it misses most, where, and by
+/// how much (dB).
+#[derive(Debug, Clone)]
+struct Closest {
+    structure: &'static str,
+    /// Its variable values, to start the next structure's search from ([`Structure::extend`]);
+    /// empty where no search ran.
+    values: Vec<f64>,
+    frequency: f64,
+    bound: BoundKind,
+    violation_db: f64,
+    out_of_time: bool,
 }
 
 /// The bounds of the single-plant specs (stability and any weighted spec) at the design and guard
@@ -335,21 +477,39 @@ impl Setup {
     }
 }
 
-/// [`design`] with `o.reserve` alone, adding the time of each stage to `time`.
-fn design_with_reserve(
+/// The frequency range of the search variables: from the lowest design frequency to ten times
+/// the highest.
+pub fn search_range(specs: &Specs) -> (f64, f64) {
+    let f = &specs.frequencies;
+    (f[0], 10.0 * f[f.len() - 1])
+}
+
+/// The bounds of reserve `reserve` at the design frequencies (tracking with `1 - reserve` of the
+/// allowed spread, and the single-plant ones) and at the guard frequencies.
+fn design_frequency_bounds(
     setup: &Setup,
     point_bounds: &PointBounds,
     specs: &Specs,
     o: &Options,
-    time: &mut Timings,
-) -> Result<Outcome, QftDesignError> {
-    let Setup { plants, nominal, dense, design_templates, .. } = setup;
-    let freqs = &specs.frequencies;
-    let clock = Instant::now();
+    reserve: f64,
+) -> Result<Vec<Bound>, Failure> {
     let mut bounds = Vec::new();
-    for (t, point) in design_templates.iter().zip(&point_bounds.design) {
-        let tracking = PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, t.w) };
-        let mut here = bounds_for(t, &[tracking], o)?;
+    for (t, point) in setup.design_templates.iter().zip(&point_bounds.design) {
+        let tracking = PointSpec::Tracking { allowed_db: (1.0 - reserve) * allowed_at(specs, t.w) };
+        let mut here = match bounds_for(t, &[tracking], o) {
+            Err(QftDesignError::EmptyBound { frequency, bound }) => {
+                let c = Closest {
+                    structure: "",
+                    values: Vec::new(),
+                    frequency,
+                    bound,
+                    violation_db: f64::INFINITY,
+                    out_of_time: false,
+                };
+                return Err(Failure::Shaping(c));
+            }
+            other => other?,
+        };
         here.extend(point.iter().cloned());
         if !jointly_satisfiable(&here) {
             check_spec_feasible(t, point, specs, o)?;
@@ -357,44 +517,77 @@ fn design_with_reserve(
         bounds.extend(here);
     }
     bounds.extend(point_bounds.guard.iter().cloned());
-    time.bounds += clock.elapsed().as_secs_f64();
+    Ok(bounds)
+}
 
-    let pair = o.pair.unwrap_or_else(|| default_pair(freqs));
-    // The lead/lag found once is kept while the correction adds bounds; searched again only
-    // when the loop can no longer be shaped with it.
-    let mut extra: Option<Tf> = None;
+/// [`design`] with one structure and one reserve from the bounds of that reserve, adding the time
+/// of each stage to `time`.
+fn design_with_reserve(
+    setup: &Setup,
+    mut bounds: Vec<Bound>,
+    specs: &Specs,
+    o: &Options,
+    attempt: &Attempt,
+    seeds: &[Vec<f64>],
+    time: &mut Timings,
+) -> Result<Outcome, Failure> {
+    let Setup { plants, nominal, dense, .. } = setup;
+    let Attempt { structure, reserve, deadline } = *attempt;
+    let o = &Options { reserve, ..o.clone() };
+    let shaping_failure = |values, frequency, bound, violation_db, out_of_time| {
+        Failure::Shaping(Closest { structure: structure.name, values, frequency, bound, violation_db, out_of_time })
+    };
+    let freqs = &specs.frequencies;
+    let range = search_range(specs);
+    let settings = Settings::for_dimension(structure.dimension(), o.seed, Some(deadline));
+    let mut population: Vec<Vec<f64>> =
+        seeds.iter().chain([&structure.start(range)]).map(|x| structure.unit(x, range)).collect();
+    let (mut generations, mut evaluations) = (0, 0);
     let tracking_grid = logspace(freqs[0], freqs[freqs.len() - 1], DENSE_TRACKING);
     let unity = Tf::gain(1.0);
     let mut corrections = Vec::new();
-    let (shaped, first, dense_tracking) = loop {
+    let mut witnesses: Vec<usize> = Vec::new();
+    let (found, gain, cost, first, dense_tracking) = loop {
         let clock = Instant::now();
-        let kept =
-            extra.as_ref().and_then(|e| shaping::shape(o.structure, e, nominal, &bounds, pair, o.phase_step).ok());
-        let shaped: Shaped = match kept {
-            Some(s) => s,
-            None => shaping::shape_with_lead_lag(o.structure, nominal, &bounds, pair, o.phase_step)?,
-        };
-        extra = Some(shaped.extra.clone());
+        let problem =
+            witnesses.iter().fold(Problem::new(structure, &bounds, nominal, range), |p, &w| p.with_witness(&plants[w]));
+        let found: Searched = search::search(&problem, &population, &settings);
+        (generations, evaluations) = (generations + found.generations, evaluations + found.evaluations);
+        // The search resumes from the better half of its population; the other half is drawn
+        // afresh, so that it can leave the region the added bounds have just closed.
+        population = found.population[..found.population.len().div_ceil(2)].to_vec();
         time.shaping += clock.elapsed().as_secs_f64();
+        let (gain, cost) = match found.score {
+            Score::Met { gain, cost } => (gain, cost),
+            Score::Violated { db, bound } => {
+                let (w, kind) = problem.blame(&found.best, bound);
+                return Err(shaping_failure(structure.values(&found.best, range), w, kind, db, found.out_of_time));
+            }
+        };
+        let controller = problem.controller(&found.best, gain);
         let clock = Instant::now();
-        let full = analyze(plants, nominal, &with_frequencies(&shaped.controller, &unity, specs, freqs), dense);
+        let full = analyze(plants, nominal, &with_frequencies(&controller, &unity, specs, freqs), dense);
         // The tracking sweep only once the loop is robustly stable: a stability correction
         // reshapes the loop anyway.
         let tracking = (full.stability_met && full.unstable == 0).then(|| {
-            let k = with_frequencies(&shaped.controller, &unity, specs, &tracking_grid);
+            let k = with_frequencies(&controller, &unity, specs, &tracking_grid);
             analyze(plants, nominal, &k, &dense[..2])
         });
         time.verify += clock.elapsed().as_secs_f64();
         let Some((w, kind, excess_db)) = dense_violation(&full, tracking.as_ref(), specs, o.reserve) else {
-            break (shaped, full, tracking.expect("computed when the loop is stable"));
+            break (found, gain, cost, full, tracking.expect("computed when the loop is stable"));
         };
-        if corrections.len() >= o.max_corrections {
-            return Err(QftDesignError::NotConverged {
-                iterations: corrections.len(),
-                frequency: w,
-                bound: kind,
-                excess_db,
-            });
+        if corrections.len() + witnesses.len() >= o.max_corrections {
+            return Err(shaping_failure(structure.values(&found.best, range), w, kind, excess_db, false));
+        }
+        // An unstable plant the bounds did not see joins the stability witnesses (see
+        // `search`); the nominal is one already, so its instability is a frequency's to correct.
+        if full.unstable > 0 {
+            let unstable = plants.par_iter().position_first(|p| !p.tf().feedback_is_stable(&controller));
+            if let Some(i) = unstable.filter(|&i| plants[i] != *nominal && !witnesses.contains(&i)) {
+                witnesses.push(i);
+                continue;
+            }
         }
         let clock = Instant::now();
         let t = Template::new(plants, nominal, w);
@@ -408,6 +601,7 @@ fn design_with_reserve(
         time.bounds += clock.elapsed().as_secs_f64();
         corrections.push((w, kind));
     };
+    let controller = Problem::new(structure, &bounds, nominal, range).controller(&found.best, gain);
 
     let clock = Instant::now();
     let bands = |a: &Analysis| -> Vec<Band> {
@@ -421,12 +615,15 @@ fn design_with_reserve(
     // Dense bands other than at the design frequencies themselves.
     let dense_bands: Vec<Band> =
         bands(&dense_tracking).into_iter().filter(|b| !freqs.iter().any(|f| (f / b.w - 1.0).abs() < 1e-9)).collect();
-    let fit = prefilter::fit(&design_bands, &dense_bands, o.prefilter_order, o.prefilter_order + 3)?;
+    // A loop whose closed-loop gains leave the prefilter no fit fails this attempt alone: a
+    // larger reserve may leave a wider band.
+    let fit = prefilter::fit(&design_bands, &dense_bands, o.prefilter_order, o.prefilter_order + 3).map_err(|e| {
+        if matches!(e, QftDesignError::PrefilterInfeasible { .. }) { Failure::Prefilter(e) } else { e.into() }
+    })?;
     time.prefilter += clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
-    let result =
-        Design { controller: shaped.controller.clone(), prefilter: fit.prefilter.clone(), specs: specs.clone() };
+    let result = Design { controller, prefilter: fit.prefilter.clone(), specs: specs.clone() };
     let analysis = analyze(plants, nominal, &result, dense);
     time.verify += clock.elapsed().as_secs_f64();
     // On the dense tracking grid, |F T| of every plant is |F| times its |T|, whose extremes the
@@ -440,14 +637,20 @@ fn design_with_reserve(
         .map(|i| (d.frequencies[i], band_excess(i)))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .expect("a dense tracking grid");
-    verified(&analysis, specs, dense_band_frequency, dense_band_excess_db)?;
+    // The checks the loop passed already (stability, spread) pass again; what can fail is |F T|
+    // at a band's edge, where a larger reserve leaves a wider band.
+    verified(&analysis, specs, dense_band_frequency, dense_band_excess_db).map_err(Failure::Prefilter)?;
     Ok(Outcome {
         design: result,
-        k: shaped.k,
-        lead_lag: shaped.extra.clone(),
-        phases: shaped.phases,
-        pair,
+        structure,
+        tried: Vec::new(),
+        values: structure.values(&found.best, range),
+        gain,
+        cost,
+        generations,
+        evaluations,
         corrections,
+        witnesses: witnesses.iter().map(|&i| plants[i].clone()).collect(),
         prefilter_order: fit.order,
         analysis,
         dense_band_excess_db,
@@ -486,11 +689,11 @@ fn verified(a: &Analysis, specs: &Specs, dense_w: f64, dense_excess: f64) -> Res
 /// the design frequencies alone, no dense check, no correction: the robust tracking bounds (with
 /// the whole allowed spread) and the U-contour (the M-circle stretched by the model's
 /// high-frequency spread, [`crate::qft::bounds::u_contour`]) at every design frequency. With
-/// [`Structure::PAPER`] this is what the paper optimised to `k = (0.004, 0.002, 4.9778e-5)`.
+/// [`PaperStructure::PAPER`] this is what the paper optimised to `k = (0.004, 0.002, 4.9778e-5)`.
 pub fn shape_at_design_frequencies(
     uncertainty: &UncertaintyBox,
     specs: &Specs,
-    structure: Structure,
+    structure: PaperStructure,
     o: &Options,
 ) -> Result<Shaped, QftDesignError> {
     check_options(specs, o)?;
@@ -504,7 +707,7 @@ pub fn shape_at_design_frequencies(
         bounds.push(Bound { w: t.w, ..u.clone() });
     }
     let pair = o.pair.unwrap_or_else(|| default_pair(&specs.frequencies));
-    shaping::shape(structure, &Tf::gain(1.0), &nominal, &bounds, pair, o.phase_step)
+    shaping::shape(structure, &nominal, &bounds, pair, o.phase_step)
 }
 
 #[cfg(test)]
@@ -541,10 +744,8 @@ mod tests {
     }
 
     #[test]
-    fn improper_structures_and_bad_options_are_refused_before_any_work() {
+    fn bad_options_are_refused_before_any_work() {
         let (a, s) = (UncertaintyBox::paper(), Specs::paper());
-        let pid = Options { structure: Structure::Pid, ..Options::default() };
-        assert!(matches!(design(&a, &s, &pid), Err(QftDesignError::ImproperStructure { .. })));
         for (o, field) in [
             (Options { points: 0, ..Options::default() }, "points"),
             (Options { phase_step: 7.0, ..Options::default() }, "phase_step"),

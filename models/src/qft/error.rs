@@ -87,12 +87,25 @@ pub enum QftDesignError {
         kinds(.bounds)
     )]
     SpecInfeasible { frequency: f64, bounds: Vec<BoundKind> },
-    /// The dense-frequency correction still finds a violation after its last iteration.
+    /// The search found no shape of any structure tried that meets every bound with a stable
+    /// nominal loop: `best` (a structure name) came closest, missing the `bound` at `frequency`
+    /// by `violation_db`. `out_of_time` when the `--budget` stopped it.
     #[error(
-        "the {bound} bound is still violated at {frequency} rad/s by {excess_db} dB after {iterations} \
-         corrections; the spec is too tight for the structure"
+        "no design found: the closest candidate ({best}) misses the {bound} bound at {frequency:.4} rad/s \
+         by {violation_db:.3} dB; tried {} in {seconds:.1} s{}; give a larger --budget or a richer \
+         structure{RICHER}",
+        .structures.join(", "),
+        if *.out_of_time { ", stopped by the budget" } else { "" }
     )]
-    NotConverged { iterations: usize, frequency: f64, bound: BoundKind, excess_db: f64 },
+    NotFound {
+        structures: Vec<String>,
+        best: String,
+        frequency: f64,
+        bound: BoundKind,
+        violation_db: f64,
+        seconds: f64,
+        out_of_time: bool,
+    },
     /// No stable minimum-phase prefilter of the order (or of any order up to the limit tried)
     /// keeps every plant's `|F T|` in `[|Bl|, |Bu|]`; `frequency` is where the band is narrowest.
     #[error(
@@ -100,13 +113,6 @@ pub enum QftDesignError {
          |F| must lie in [{lower_db} dB, {upper_db} dB]"
     )]
     PrefilterInfeasible { order: usize, frequency: f64, lower_db: f64, upper_db: f64 },
-    /// The structure gives an improper controller (PID: its gain grows without bound), which no
-    /// FMU, simulation or design file can carry.
-    #[error(
-        "a {structure} controller is improper (its gain grows without bound at high frequency): it cannot be \
-         realised, simulated or written as a design; choose the PDD2 structure"
-    )]
-    ImproperStructure { structure: String },
     /// The final robust analysis of the design found a spec not met (the engine writes nothing).
     #[error("the design fails the final check: {bound} at {frequency} rad/s is {value}, limit {limit}")]
     Verification { frequency: f64, bound: BoundKind, value: f64, limit: f64 },
@@ -120,7 +126,7 @@ impl QftDesignError {
         match self {
             QftDesignError::StructureInfeasible { .. }
             | QftDesignError::NominallyUnstable { .. }
-            | QftDesignError::NotConverged { .. } => true,
+            | QftDesignError::NotFound { .. } => true,
             QftDesignError::EmptyBound { bound, .. } => *bound == BoundKind::Tracking,
             _ => false,
         }

@@ -4,7 +4,10 @@
 //! - [`specs`]: what the design must meet (tracking bounds `Bu`/`Bl`, design frequencies, `M`);
 //! - [`templates`]: the plant set at one frequency on the Nichols chart, with its outlines;
 //! - [`bounds`]: Horowitz bounds from a template and a point spec, and the U-contour;
-//! - [`shaping`]: fixed-structure loop shaping against the bounds;
+//! - [`factors`] and [`structures`]: the controller factors (one file per kind) and the library
+//!   of structures made of them;
+//! - [`search`]: the global search over a structure's shapes, the gain exact from the bounds;
+//! - [`shaping`]: the paper's fixed-structure loop shaping by phase pairs (`qft paper`);
 //! - [`prefilter`]: the LP fit of the prefilter `F`;
 //! - [`analysis`]: the robust analysis of a design over a plant set (also `qft analyze`);
 //! - [`engine`]: the pipeline that runs them, checks densely, corrects and verifies;
@@ -19,9 +22,12 @@ pub mod bounds;
 pub mod design;
 pub mod engine;
 pub mod error;
+pub mod factors;
 pub mod prefilter;
+pub mod search;
 pub mod shaping;
 pub mod specs;
+pub mod structures;
 pub mod templates;
 
 pub use error::{DesignError, QftDesignError};

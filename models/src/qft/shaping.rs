@@ -1,9 +1,10 @@
-//! Automatic fixed-structure loop shaping (the paper's Theorem 1 and its PDD2 variant).
+//! The paper's fixed-structure loop shaping (Theorem 1 and its PDD2 variant), which `qft paper`
+//! reproduces; the engine's own search over a library of structures is [`crate::qft::search`].
 //!
 //! The controllers shaped here are `K(s) = (k1 + k2 s + k3 s^2) Kf(s)` with a fixed factor
 //! `Kf`: `1/s` is the PID controller `kp + kd s + ki/s` of Theorem 1 (`k1 = ki`, `k2 = kp`,
 //! `k3 = kd`); `1/(s (s/p + 1))` is the paper's PDD2 structure (integrator and an extra pole at
-//! `p = 130` rad/s); any further fixed factor (a lead or lag) multiplies `Kf`.
+//! `p = 130` rad/s).
 //!
 //! ## Phase pairs (Theorem 1)
 //! At `s = jw` the numerator is `N(jw) = (k1 - k3 w^2) + j k2 w`. Fixing its phase `psi` at one
@@ -32,36 +33,33 @@ use crate::plant::Plant;
 use crate::qft::QftDesignError;
 use crate::qft::bounds::{Bound, Interval, intersect};
 
-/// A controller structure with a PDD2-type numerator.
+/// The paper's controller structures, with a PDD2-type numerator.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Structure {
+pub enum PaperStructure {
     /// `kp + kd s + ki/s` (Theorem 1).
     Pid,
     /// `(k1 + k2 s + k3 s^2) / (s (s/pole + 1))`: the paper's structure with `pole = 130`.
     Pdd2 { pole: f64 },
 }
 
-impl Structure {
+impl PaperStructure {
     /// The paper's PDD2 structure, extra pole at 130 rad/s.
-    pub const PAPER: Structure = Structure::Pdd2 { pole: 130.0 };
+    pub const PAPER: PaperStructure = PaperStructure::Pdd2 { pole: 130.0 };
 
     /// The fixed factor `Kf(s)`.
     pub fn fixed(&self) -> Tf {
         match *self {
-            Structure::Pid => Tf { num: Poly::constant(1.0), den: Poly::new(vec![1.0, 0.0]) },
-            Structure::Pdd2 { pole } => Tf { num: Poly::constant(1.0), den: Poly::new(vec![1.0 / pole, 1.0, 0.0]) },
+            PaperStructure::Pid => Tf { num: Poly::constant(1.0), den: Poly::new(vec![1.0, 0.0]) },
+            PaperStructure::Pdd2 { pole } => {
+                Tf { num: Poly::constant(1.0), den: Poly::new(vec![1.0 / pole, 1.0, 0.0]) }
+            }
         }
-    }
-
-    /// True when the controllers of this structure are proper (PDD2); PID's are not.
-    pub fn is_proper(&self) -> bool {
-        matches!(self, Structure::Pdd2 { .. })
     }
 
     pub fn name(&self) -> String {
         match *self {
-            Structure::Pid => "PID".into(),
-            Structure::Pdd2 { pole } => format!("PDD2 with integrator and a pole at {pole} rad/s"),
+            PaperStructure::Pid => "PID".into(),
+            PaperStructure::Pdd2 { pole } => format!("PDD2 with integrator and a pole at {pole} rad/s"),
         }
     }
 }
@@ -69,11 +67,9 @@ impl Structure {
 /// The result of loop shaping.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Shaped {
-    /// The fixed lead/lag factor the controller carries beyond its structure (1 if none).
-    pub extra: Tf,
     /// `(k1, k2, k3)`: the numerator `k1 + k2 s + k3 s^2`.
     pub k: [f64; 3],
-    /// The whole controller `(k1 + k2 s + k3 s^2) Kf(s)` (with the extra fixed factor).
+    /// The whole controller `(k1 + k2 s + k3 s^2) Kf(s)`.
     pub controller: Tf,
     /// The phase pair (degrees) at the pair's two frequencies.
     pub phases: (f64, f64),
@@ -156,26 +152,23 @@ fn passed_over(c: &Candidate, prepared: &[Prepared]) -> (f64, crate::qft::bounds
 
 /// True when the nominal closed loop with `controller` has every pole in the open left half plane.
 pub fn nominally_stable(nominal: &Plant, controller: &Tf) -> bool {
-    let g = nominal.tf();
-    let characteristic = g.den.mul(&controller.den).add(&g.num.mul(&controller.num));
-    characteristic.roots().is_ok_and(|r| r.iter().all(|z| z.re < 0.0))
+    nominal.tf().feedback_is_stable(controller)
 }
 
-/// Shapes the loop: the cheapest controller of `structure` (times `extra`) whose nominal loop
+/// Shapes the loop: the cheapest controller of `structure` whose nominal loop
 /// meets every bound in `bounds` and is nominally stable. Phase pairs are taken at the
 /// frequencies `pair` over a grid of `phase_step` degrees.
 ///
 /// Fails with [`QftDesignError::StructureInfeasible`] naming the frequency and kind of the bound
 /// that rules out most phase pairs, or [`QftDesignError::NominallyUnstable`].
 pub fn shape(
-    structure: Structure,
-    extra: &Tf,
+    structure: PaperStructure,
     nominal: &Plant,
     bounds: &[Bound],
     pair: (f64, f64),
     phase_step: f64,
 ) -> Result<Shaped, QftDesignError> {
-    let fixed = structure.fixed().series(extra);
+    let fixed = structure.fixed();
     let g0 = nominal.tf();
     let prepared: Vec<Prepared> =
         bounds.iter().map(|b| Prepared { bound: b, fixed: g0.freqresp(b.w) * fixed.freqresp(b.w) }).collect();
@@ -252,59 +245,8 @@ pub fn shape(
         step /= 10.0;
     }
     let (c, k, controller) = best;
-    Ok(Shaped { extra: extra.clone(), k, controller, phases: c.phases, feasible_pairs })
+    Ok(Shaped { k, controller, phases: c.phases, feasible_pairs })
 }
-
-impl Shaped {
-    /// `|K(jw)|` as `w -> inf`: the high-frequency gain (finite for the PDD2 structure).
-    pub fn high_frequency_gain(&self) -> f64 {
-        let (n, d) = (&self.controller.num, &self.controller.den);
-        if n.degree() < d.degree() {
-            0.0
-        } else if n.degree() > d.degree() {
-            f64::INFINITY
-        } else {
-            (n.leading() / d.leading()).abs()
-        }
-    }
-}
-
-/// First-order lead/lag factors `(s/z + 1)/(s/p + 1)` the engine may add: centres `sqrt(z p)`
-/// of 2, 5, 10, 20 and 50 rad/s, pole/zero ratios 1/4 and 1/2 (lags), 2 and 4 (leads).
-pub fn lead_lags() -> Vec<Tf> {
-    let mut out = Vec::new();
-    for centre in [2.0f64, 5.0, 10.0, 20.0, 50.0] {
-        for ratio in [0.25f64, 0.5, 2.0, 4.0] {
-            let (z, p) = (centre / ratio.sqrt(), centre * ratio.sqrt());
-            out.push(Tf { num: Poly::new(vec![1.0 / z, 1.0]), den: Poly::new(vec![1.0 / p, 1.0]) });
-        }
-    }
-    out
-}
-
-/// [`shape`] with the structure alone, and where that fails, with each of [`lead_lags`]: the
-/// feasible controller of least high-frequency gain; the structure's own error if none is.
-/// The lead/lags are screened on a phase grid [`SCREEN`] times coarser; the cheapest is then
-/// shaped on the full grid.
-pub fn shape_with_lead_lag(
-    structure: Structure,
-    nominal: &Plant,
-    bounds: &[Bound],
-    pair: (f64, f64),
-    phase_step: f64,
-) -> Result<Shaped, QftDesignError> {
-    let plain = shape(structure, &Tf::gain(1.0), nominal, bounds, pair, phase_step);
-    let Err(error) = plain else { return plain };
-    let screened = lead_lags()
-        .iter()
-        .filter_map(|extra| shape(structure, extra, nominal, bounds, pair, SCREEN * phase_step).ok())
-        .min_by(|a, b| a.high_frequency_gain().total_cmp(&b.high_frequency_gain()))
-        .ok_or(error)?;
-    shape(structure, &screened.extra, nominal, bounds, pair, phase_step).or(Ok(screened))
-}
-
-/// How much coarser the phase grid is when lead/lags are screened.
-pub const SCREEN: f64 = 4.0;
 
 #[cfg(test)]
 mod tests {
