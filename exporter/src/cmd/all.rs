@@ -70,17 +70,24 @@ fn build(uncertainty: &UncertaintyBox, dir: &Path) -> Result<bool, WriteError> {
             let reference = Design::paper();
             let failure = format!("{why}. The plots show the paper's design on this plant for reference.");
             stage(2, 2, "report.html", || {
-                write_report(&reference, uncertainty, Some(failure), &reproduction_json(), dir)
+                write_report(&reference, uncertainty, Some(failure), None, &reproduction_json(), dir)
             })?;
             return Ok(false);
         }
     };
     let d = &outcome.design;
+    eprintln!(
+        "      {}, cost {:.3e} V/N (the paper's K: {:.3e} V/N)",
+        super::design::origin(&outcome),
+        outcome.cost,
+        models::qft::engine::cost(&Design::paper().controller, &d.specs)
+    );
     write(&dir.join("design.json"), &d.to_json())?;
     let fmus = stage(2, STAGES, "FMUs", || export_fmus(d, uncertainty, dir))?;
     stage(3, STAGES, "SSP systems", || write_ssps(d, uncertainty, &fmus, dir))?;
     stage(4, STAGES, "Modelica package", || export_modelica(d, uncertainty, dir))?;
-    stage(5, STAGES, "report.html", || write_report(d, uncertainty, None, &reproduction_json(), dir))?;
+    let origin = Some(super::design::origin(&outcome));
+    stage(5, STAGES, "report.html", || write_report(d, uncertainty, None, origin, &reproduction_json(), dir))?;
     stage(6, STAGES, "index.md", || write(&dir.join("index.md"), &index_md()))?;
     Ok(true)
 }

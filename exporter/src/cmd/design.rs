@@ -12,7 +12,7 @@ use clap::builder::PossibleValue;
 use models::lti::tf::Tf;
 use models::qft::design::Design;
 use models::qft::engine::{self, BUDGET, Choice, Options, Outcome};
-use models::qft::structures::{LIBRARY, high_frequency_gain};
+use models::qft::structures::LIBRARY;
 
 use super::CommandError;
 use super::inputs::{InputError, PlantArgs, design, thread_pool};
@@ -283,5 +283,17 @@ fn summary_json(o: &Outcome, out: &std::path::Path) -> serde_json::Value {
 
 /// The high-frequency gain of the paper's K (V/N), measured as the design's cost is.
 fn paper_cost(d: &Design) -> f64 {
-    high_frequency_gain(&Design::paper().controller, engine::search_range(&d.specs))
+    engine::cost(&Design::paper().controller, &d.specs)
+}
+
+/// What the report says of how the design was made: the structure the engine chose and the ones
+/// it tried first.
+pub fn origin(o: &Outcome) -> String {
+    let tried = if o.tried.is_empty() { String::new() } else { format!(" after trying {}", o.tried.join(", ")) };
+    format!(
+        "structure {} (order {}): {}; chosen by the search of qft design{tried}",
+        o.structure.name,
+        o.structure.order(),
+        o.structure.summary
+    )
 }

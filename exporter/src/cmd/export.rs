@@ -36,7 +36,7 @@ pub fn run_report(args: &ExportArgs) -> Result<ExitCode, CommandError> {
     let (design, uncertainty) = args.load()?;
     // Before the analysis, so an output folder that cannot be made is named at once.
     std::fs::create_dir_all(&args.out).map_err(write_error(&args.out))?;
-    Ok(wrote([write_report(&design, &uncertainty, None, &reproduction_json(), &args.out)?]))
+    Ok(wrote([write_report(&design, &uncertainty, None, None, &reproduction_json(), &args.out)?]))
 }
 
 fn wrote(paths: impl IntoIterator<Item = PathBuf>) -> ExitCode {

@@ -13,6 +13,7 @@ use models::plant::{Param, Plant, UncertaintyBox, grid};
 use models::qft::analysis::{Analysis, analyze, dense_grid};
 use models::qft::bounds::{Bound, PointSpec, SCAN_DB, u_contour};
 use models::qft::design::Design;
+use models::qft::engine::cost;
 use models::qft::templates::{Template, high_frequency_spread};
 
 use super::html::{FIGURES_STYLE, escape, page};
@@ -33,16 +34,23 @@ pub struct ReportData<'a> {
     pub shown: Vec<Plant>,
     /// Why the design is not delivered, when it is not.
     pub failure: Option<String>,
+    /// How the design was made (the engine's structure), when the engine made it here.
+    pub origin: Option<String>,
 }
 
 impl<'a> ReportData<'a> {
     /// Analyses `design` over the full 3^10 grid of `uncertainty`.
-    pub fn new(design: &'a Design, uncertainty: &'a UncertaintyBox, failure: Option<String>) -> ReportData<'a> {
+    pub fn new(
+        design: &'a Design,
+        uncertainty: &'a UncertaintyBox,
+        failure: Option<String>,
+        origin: Option<String>,
+    ) -> ReportData<'a> {
         let plants = grid(uncertainty, &Param::ALL, 3).expect("3 points is a valid grid");
         let analysis = analyze(&plants, &uncertainty.nominal(), design, &dense_grid(2000));
         let five = Param::parse_list("ke,Ks,Kp,C,d").expect("known names");
         let shown = grid(uncertainty, &five, 3).expect("3 points is a valid grid");
-        ReportData { design, uncertainty, analysis, shown, failure }
+        ReportData { design, uncertainty, analysis, shown, failure, origin }
     }
 }
 
@@ -368,7 +376,7 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
     };
     let body = format!(
         "<h1>QFT design report: hydraulic force actuator</h1>\n{status}\n\
-         <section id=\"design\"><h2>Design</h2>\n{k}{f}</section>\n\
+         <section id=\"design\"><h2>Design</h2>\n{origin}{k}{cost}{f}</section>\n\
          <section id=\"specs\"><h2>Specs and margins</h2>\n{table}</section>\n\
          <section id=\"nichols\"><h2>Nichols chart</h2>\n<p>Templates of the loop L = G K at the design frequencies \
          (filled: convex hull; dashed: non-convex boundary), the combined tracking and stability bounds (dots), the \
@@ -377,7 +385,9 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
          <section id=\"steps\"><h2>Step responses</h2>\n{steps}</section>\n\
          <section id=\"prefilter\"><h2>Prefilter fit</h2>\n{pf}</section>\n\
          <section id=\"reproduction\"><h2>Reproduction of the paper</h2>\n{repro}</section>\n",
+        origin = d.origin.as_ref().map_or(String::new(), |o| format!("<p>Controller {}.</p>\n", escape(o))),
         k = tf_html("K(s)", &d.design.controller),
+        cost = cost_html(d),
         f = tf_html("F(s)", &d.design.prefilter),
         table = spec_table(a),
         nichols = nichols(d),
@@ -390,16 +400,27 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
     page("QFT design report", FIGURES_STYLE, &body)
 }
 
+/// The design's cost of feedback beside the paper's K's.
+fn cost_html(d: &ReportData) -> String {
+    format!(
+        "<p>Cost of feedback (the high-frequency gain of K, sensor noise to valve voltage): {:.4e} V/N; the paper's \
+         K: {:.4e} V/N.</p>\n",
+        cost(&d.design.controller, &d.design.specs),
+        cost(&Design::paper().controller, &d.design.specs)
+    )
+}
+
 /// Writes `out/report.html` for `design` on `uncertainty` atomically, with the paper's reproduction
 /// (`reproduction_json`, what `qft paper --json` prints); returns its path.
 pub fn write_report(
     design: &Design,
     uncertainty: &UncertaintyBox,
     failure: Option<String>,
+    origin: Option<String>,
     reproduction_json: &serde_json::Value,
     out: &Path,
 ) -> Result<PathBuf, WriteError> {
-    let html = report_html(&ReportData::new(design, uncertainty, failure), reproduction_json);
+    let html = report_html(&ReportData::new(design, uncertainty, failure, origin), reproduction_json);
     let path = out.join("report.html");
     write_atomic(&path, |w| w.write_all(html.as_bytes()))?;
     Ok(path)

@@ -238,10 +238,16 @@ fn check_options(specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
     Ok(())
 }
 
-/// The single-plant specs at `w`: stability and any weighted spec.
-fn point_specs(specs: &Specs, weights: &Weights, w: f64) -> Vec<PointSpec> {
+/// The fraction by which the stability bounds tighten `M`: the cheapest loop of a shape sits on
+/// its bounds, and the dense check, which holds it to `M` itself, then finds it a hair over `M`
+/// between bound frequencies and phases; corrections chasing such hairs do not converge.
+pub const M_MARGIN: f64 = 0.01;
+
+/// The single-plant specs at `w`: stability with `M` times `(1 - margin)` (the design's bounds
+/// take [`M_MARGIN`], the spec-infeasibility check none) and any weighted spec.
+fn point_specs(specs: &Specs, weights: &Weights, w: f64, margin: f64) -> Vec<PointSpec> {
     let mag = |t: &Option<Tf>| t.as_ref().map(|t| t.freqresp(w).norm());
-    let mut out = vec![PointSpec::Stability { m: specs.m }];
+    let mut out = vec![PointSpec::Stability { m: specs.m * (1.0 - margin) }];
     out.extend(mag(&weights.sensitivity).map(|ws| PointSpec::Sensitivity { ws }));
     out.extend(mag(&weights.input_disturbance).map(|wd| PointSpec::InputDisturbance { wd }));
     out.extend(mag(&weights.control_effort).map(|wu| PointSpec::ControlEffort { wu }));
@@ -428,7 +434,7 @@ struct PointBounds {
 impl PointBounds {
     fn new(setup: &Setup, specs: &Specs, o: &Options) -> Result<PointBounds, QftDesignError> {
         let of = |templates: &[Template]| -> Result<Vec<Vec<Bound>>, QftDesignError> {
-            templates.iter().map(|t| bounds_for(t, &point_specs(specs, &o.weights, t.w), o)).collect()
+            templates.iter().map(|t| bounds_for(t, &point_specs(specs, &o.weights, t.w, M_MARGIN), o)).collect()
         };
         // The design frequencies first: an empty bound there is named before any at a guard frequency.
         let design = of(&setup.design_templates)?;
@@ -436,14 +442,15 @@ impl PointBounds {
     }
 }
 
-/// Fails with [`QftDesignError::SpecInfeasible`] when no loop value at any phase meets `point`
-/// (the single-plant bounds at `t`'s frequency) together with the tracking bound there, given the
-/// whole allowed spread (no prefilter reserve), so that the verdict holds for every controller.
-/// Called only where the reserve's tighter tracking bound already leaves no overlap, so a design
-/// pays for the extra bound only then.
-fn check_spec_feasible(t: &Template, point: &[Bound], specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
-    let mut together = bounds_for(t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o)?;
-    together.extend(point.iter().cloned());
+/// Fails with [`QftDesignError::SpecInfeasible`] when no loop value at any phase meets the
+/// single-plant specs at `t`'s frequency together with the tracking bound there, given the whole
+/// allowed spread (no prefilter reserve) and `M` itself (no [`M_MARGIN`]), so that the verdict
+/// holds for every controller. Called only where the design's tighter bounds already leave no
+/// overlap, so a design pays for the extra bounds only then.
+fn check_spec_feasible(t: &Template, specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
+    let mut list = vec![PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }];
+    list.extend(point_specs(specs, &o.weights, t.w, 0.0));
+    let together = bounds_for(t, &list, o)?;
     if jointly_satisfiable(&together) {
         return Ok(());
     }
@@ -484,6 +491,13 @@ pub fn search_range(specs: &Specs) -> (f64, f64) {
     (f[0], 10.0 * f[f.len() - 1])
 }
 
+/// The cost of the controller `k` designed for `specs`: its high-frequency gain
+/// ([`crate::qft::structures::high_frequency_gain`] over the search's frequency range), V/N for
+/// the force loop. The paper's K costs 3.113e-3 V/N.
+pub fn cost(k: &Tf, specs: &Specs) -> f64 {
+    crate::qft::structures::high_frequency_gain(k, search_range(specs))
+}
+
 /// The bounds of reserve `reserve` at the design frequencies (tracking with `1 - reserve` of the
 /// allowed spread, and the single-plant ones) and at the guard frequencies.
 fn design_frequency_bounds(
@@ -497,6 +511,12 @@ fn design_frequency_bounds(
     for (t, point) in setup.design_templates.iter().zip(&point_bounds.design) {
         let tracking = PointSpec::Tracking { allowed_db: (1.0 - reserve) * allowed_at(specs, t.w) };
         let mut here = match bounds_for(t, &[tracking], o) {
+            // Empty with the whole allowed spread too: no controller of any structure meets it.
+            Err(e @ QftDesignError::EmptyBound { .. })
+                if bounds_for(t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o).is_err() =>
+            {
+                return Err(Failure::Error(e));
+            }
             Err(QftDesignError::EmptyBound { frequency, bound }) => {
                 let c = Closest {
                     structure: "",
@@ -512,7 +532,7 @@ fn design_frequency_bounds(
         };
         here.extend(point.iter().cloned());
         if !jointly_satisfiable(&here) {
-            check_spec_feasible(t, point, specs, o)?;
+            check_spec_feasible(t, specs, o)?;
         }
         bounds.extend(here);
     }
@@ -595,7 +615,7 @@ fn design_with_reserve(
         let clock = Instant::now();
         let list = match kind {
             BoundKind::Tracking => vec![PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, w) }],
-            _ => point_specs(specs, &o.weights, w),
+            _ => point_specs(specs, &o.weights, w, M_MARGIN),
         };
         bounds.extend(bounds_for(&t, &list, o)?);
         time.bounds += clock.elapsed().as_secs_f64();
@@ -650,7 +670,7 @@ fn design_with_reserve(
         generations,
         evaluations,
         corrections,
-        witnesses: witnesses.iter().map(|&i| plants[i].clone()).collect(),
+        witnesses: witnesses.iter().map(|&i| plants[i]).collect(),
         prefilter_order: fit.order,
         analysis,
         dense_band_excess_db,
@@ -738,9 +758,20 @@ mod tests {
         // M = 1.0 can be met at every design frequency (a loop with phase lead near 0.01 rad/s
         // keeps Re L > -1/2): what fails is the structure, and the advice says so.
         let specs = Specs { m: 1.0, ..Specs::paper() };
-        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).expect_err("no PDD2 design");
-        assert!(err.is_shaping_failure(), "{err}");
+        let pdd2 = Options { structure: Choice::One(Structure::by_name("pdd2").unwrap()), ..Options::default() };
+        let err = design(&UncertaintyBox::paper(), &specs, &pdd2).expect_err("no PDD2 design");
+        assert!(matches!(&err, QftDesignError::NotFound { structures, .. } if structures == &["pdd2"]), "{err}");
         assert!(err.to_string().contains("richer structure") && !err.to_string().contains("loosen"), "{err}");
+    }
+
+    #[test]
+    fn a_zero_allowed_spread_is_reported_at_the_first_design_frequency_not_as_a_search_failure() {
+        // Bu = Bl: the plants' spread of |T| would have to vanish, which no loop gain gives.
+        let paper = Specs::paper();
+        let specs = Specs { lower: paper.upper.clone(), ..paper };
+        let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).expect_err("no design");
+        assert_eq!(err, QftDesignError::EmptyBound { frequency: 0.01, bound: BoundKind::Tracking }, "{err}");
+        assert!(err.to_string().contains("widen it"), "{err}");
     }
 
     #[test]

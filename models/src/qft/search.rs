@@ -174,7 +174,7 @@ impl<'a> Problem<'a> {
                 match least_violation(&sets, true) {
                     // Every set meets, but no candidate is stable (a crossover the scan missed):
                     // charged as a clear violation, so that the search does not settle there.
-                    Score::Violated { db, .. } if db == 0.0 => Score::Violated { db: MISSED_CROSSOVER_DB, bound: None },
+                    Score::Violated { db: 0.0, .. } => Score::Violated { db: MISSED_CROSSOVER_DB, bound: None },
                     v => v,
                 }
             }
