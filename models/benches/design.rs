@@ -21,8 +21,7 @@ fn main() {
     files.sort();
     for f in files.into_iter().filter(|f| f.extension().is_some_and(|e| e == "toml")) {
         let name = f.file_stem().unwrap().to_string_lossy().into_owned();
-        let text = std::fs::read_to_string(&f).expect("a benchmark plant file");
-        plants.push((name, UncertaintyBox::from_toml_str(&text).expect("a benchmark plant file"), 10.0));
+        plants.push((name, UncertaintyBox::from_file(&f).expect("a benchmark plant file"), 10.0));
     }
     println!("qft design: 59049 plants, 2000 dense frequencies, {} threads, best of 3", rayon::current_num_threads());
     println!(

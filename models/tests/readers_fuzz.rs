@@ -1,5 +1,6 @@
 //! Fuzzing of the two file readers: the plant TOML (`UncertaintyBox::from_toml_str`) and the design JSON
-//! (`Design::from_json`).
+//! (`Design::from_json`), and of the design engine's options (`engine::Options`: each option out of its
+//! range is a `BadOption` naming it, refused before any work).
 //!
 //! Inputs: (a) arbitrary Unicode strings, byte soups (read lossily as UTF-8), soups of the
 //! characters each syntax is made of, and the valid file cut or spliced with random text at a
@@ -37,8 +38,10 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use models::lti::LtiError;
 use models::plant::PlantError;
 use models::plant::{Param, UncertaintyBox};
-use models::qft::DesignError;
 use models::qft::design::Design;
+use models::qft::engine::{Options, design};
+use models::qft::specs::Specs;
+use models::qft::{DesignError, QftDesignError};
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
@@ -1118,4 +1121,48 @@ fn deep_nesting_is_an_error_not_a_crash() {
         let err = Design::from_json(&json).unwrap_err().to_string();
         assert!(err.contains("controller.num"), "{err}");
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The design options (what `qft design` passes the engine): every option out of its range is
+// refused before any work, with a `BadOption` naming it; none panics.
+
+/// One engine option set out of its range: the field's name and the options.
+fn bad_option() -> impl Strategy<Value = (&'static str, Options)> {
+    let base = Options::default;
+    let real = |values: &'static [f64]| proptest::sample::select(values);
+    prop_oneof![
+        prop_oneof![0usize..2, 5usize..10_000].prop_map(move |points| ("points", Options { points, ..base() })),
+        real(&[0.0, -1.0, 7.0, 11.0, 20.0, f64::NAN, f64::INFINITY])
+            .prop_map(move |phase_step| ("phase_step", Options { phase_step, ..base() })),
+        real(&[0.0, -0.1, 1.5, f64::NAN, f64::INFINITY])
+            .prop_map(move |gain_tol_db| ("gain_tol_db", Options { gain_tol_db, ..base() })),
+        prop_oneof![Just(0usize), 9usize..1000]
+            .prop_map(move |prefilter_order| ("prefilter_order", Options { prefilter_order, ..base() })),
+        (0usize..2).prop_map(move |dense| ("dense", Options { dense, ..base() })),
+        real(&[0.0, 1.0, -0.5, 2.0, f64::NAN]).prop_map(move |reserve| ("reserve", Options { reserve, ..base() })),
+        real(&[0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY])
+            .prop_map(move |budget| ("budget", Options { budget, ..base() })),
+    ]
+}
+
+#[test]
+fn design_options_out_of_range_are_refused_naming_the_option() {
+    let (uncertainty, specs) = (UncertaintyBox::paper(), Specs::paper());
+    fuzz(2_000, bad_option(), |(field, options)| {
+        let result = catch_unwind(AssertUnwindSafe(|| design(&uncertainty, &specs, &options)))
+            .map_err(|p| TestCaseError::fail(format!("panicked: {}", panic_message(p.as_ref()))))?;
+        match result {
+            Err(QftDesignError::BadOption { field: f, .. }) if f == field => Ok(()),
+            Err(e) => Err(TestCaseError::fail(format!("{field}: {e}"))),
+            Ok(_) => Err(TestCaseError::fail(format!("{field}: accepted"))),
+        }
+    });
+}
+
+#[test]
+fn a_single_design_frequency_is_refused_naming_the_frequencies() {
+    let specs = Specs { frequencies: vec![1.0], ..Specs::paper() };
+    let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).unwrap_err();
+    assert!(matches!(&err, QftDesignError::BadOption { field, .. } if field == "frequencies"), "{err}");
 }

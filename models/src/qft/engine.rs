@@ -775,6 +775,31 @@ mod tests {
     }
 
     #[test]
+    fn a_box_of_zero_width_one_plant_gets_a_verified_design() {
+        // Every range shrunk to its nominal: the grid is 3^10 copies of one plant, the templates
+        // are points, and the engine still designs (the prefilter does the tracking).
+        let paper = UncertaintyBox::paper();
+        let text: String = paper
+            .to_toml()
+            .lines()
+            .scan(String::new(), |nominal, line| {
+                if let Some(v) = line.strip_prefix("nominal = ") {
+                    *nominal = v.to_string();
+                }
+                Some(match line.split_once(" = ") {
+                    Some((key @ ("min" | "max"), _)) => format!("{key} = {nominal}\n"),
+                    _ => format!("{line}\n"),
+                })
+            })
+            .collect();
+        let point = UncertaintyBox::from_toml_str(&text).unwrap();
+        assert_eq!(point.range(Param::Ksp).min, point.range(Param::Ksp).max);
+        let o = design(&point, &Specs::paper(), &Options::default()).expect("a design for one plant");
+        assert!(o.analysis.tracking_met && o.analysis.within_bounds && o.analysis.stability_met);
+        assert_eq!(o.analysis.unstable, 0);
+    }
+
+    #[test]
     fn bad_options_are_refused_before_any_work() {
         let (a, s) = (UncertaintyBox::paper(), Specs::paper());
         for (o, field) in [
