@@ -32,7 +32,7 @@ pub static LIBRARY: [Structure; 6] = [
     },
     Structure {
         name: "pdd2-lead-lag",
-        summary: "pdd2 times one lead/lag (s/z + 1)/(s/p + 1): the paper's structure",
+        summary: "pdd2 times one lead/lag (s/z + 1)/(s/p + 1), p/z within 1/30..30: the paper's structure",
         factors: &[&Integrator, &ZeroPair, &RealPole, &LeadLag],
     },
     Structure {

@@ -11,12 +11,14 @@ pub enum Variable {
     Frequency(&'static str),
     /// A damping ratio, searched log-uniformly over `[lo, hi]`.
     Damping { name: &'static str, lo: f64, hi: f64 },
+    /// A ratio of two frequencies, searched log-uniformly over `[lo, hi]`.
+    Ratio { name: &'static str, lo: f64, hi: f64 },
 }
 
 impl Variable {
     pub fn name(&self) -> &'static str {
         match *self {
-            Variable::Frequency(name) | Variable::Damping { name, .. } => name,
+            Variable::Frequency(name) | Variable::Damping { name, .. } | Variable::Ratio { name, .. } => name,
         }
     }
 
@@ -24,7 +26,7 @@ impl Variable {
     pub fn range(&self, frequencies: (f64, f64)) -> (f64, f64) {
         match *self {
             Variable::Frequency(_) => frequencies,
-            Variable::Damping { lo, hi, .. } => (lo, hi),
+            Variable::Damping { lo, hi, .. } | Variable::Ratio { lo, hi, .. } => (lo, hi),
         }
     }
 
