@@ -55,12 +55,12 @@ fn every_file_from_the_default_plant_and_the_design_verifies() {
 #[test]
 fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
     let dir = scratch("infeasible");
-    // A wider valve uncertainty (ksp 0.0009..0.0015 m/V) is beyond the paper's PDD2 structure.
-    let text = UncertaintyBox::paper().to_toml().replacen("min = 1.1e-3", "min = 9e-4", 1).replacen(
-        "max = 1.3e-3",
-        "max = 1.5e-3",
-        1,
-    );
+    // A valve gain known only within two decades either side (ksp 1.2e-5..0.12 m/V, the paper's
+    // 0.0011..0.0013) is beyond every structure of the design library.
+    let paper = UncertaintyBox::paper().to_toml();
+    let text = paper.replacen("min = 1.1e-3", "min = 1.2e-5", 1).replacen("max = 1.3e-3", "max = 1.2e-1", 1);
+    assert_ne!(text, paper);
+    assert_eq!(UncertaintyBox::from_toml_str(&text).unwrap().range(models::plant::Param::Ksp).min, 1.2e-5);
     let plant = dir.join("valve.toml");
     std::fs::write(&plant, text).unwrap();
     let out = dir.join("out");
@@ -72,6 +72,8 @@ fn a_plant_no_design_serves_still_gets_a_report_and_exit_1() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("rad/s"), "the message names no frequency: {stderr}");
+    assert!(stderr.contains("no design found"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(
         report.contains("No design meets the specs") && report.contains("rad/s"),

@@ -55,13 +55,13 @@ pub struct Args {
     #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
     specs: String,
     /// Robust stability bound on |L/(1+L)|, replacing the specs' M.
-    #[arg(long, value_name = "M")]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
     m: Option<f64>,
     /// Controller structure, from the library.
     #[arg(long, value_enum, default_value = "auto")]
     structure: StructureArg,
     /// Seconds the search may take over all structures.
-    #[arg(long, value_name = "SECONDS", default_value_t = BUDGET)]
+    #[arg(long, value_name = "SECONDS", default_value_t = BUDGET, allow_negative_numbers = true)]
     budget: f64,
     /// Seed of the search: the same seed gives the same design, bit for bit.
     #[arg(long, value_name = "N", default_value_t = 0)]
