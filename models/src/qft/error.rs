@@ -49,9 +49,10 @@ fn kinds(bounds: &[BoundKind]) -> String {
     bounds.iter().map(BoundKind::to_string).collect::<Vec<_>>().join(" and ")
 }
 
-/// Errors of the QFT design engine ([`super::engine`]): a spec no controller of the structure can
-/// meet, a correction that does not converge, a prefilter that cannot fit the band, or a bad
-/// option. Each names the frequency and the bound involved.
+/// Errors of the QFT design engine ([`super::engine`]) and of the paper's phase-pair shaping
+/// ([`super::shaping`]): a spec no controller of any structure can meet, no design found by the
+/// search, a prefilter that cannot fit the band, or a bad option. Each names the frequency and
+/// the bound involved.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum QftDesignError {
     /// An option of the engine is out of range.
@@ -116,19 +117,4 @@ pub enum QftDesignError {
     /// The final robust analysis of the design found a spec not met (the engine writes nothing).
     #[error("the design fails the final check: {bound} at {frequency} rad/s is {value}, limit {limit}")]
     Verification { frequency: f64, bound: BoundKind, value: f64, limit: f64 },
-}
-
-impl QftDesignError {
-    /// True for the failures of loop shaping (no structure meets the bounds, every candidate is
-    /// nominally unstable, the correction does not converge, a tracking bound is empty): the ones
-    /// a smaller prefilter reserve may cure.
-    pub fn is_shaping_failure(&self) -> bool {
-        match self {
-            QftDesignError::StructureInfeasible { .. }
-            | QftDesignError::NominallyUnstable { .. }
-            | QftDesignError::NotFound { .. } => true,
-            QftDesignError::EmptyBound { bound, .. } => *bound == BoundKind::Tracking,
-            _ => false,
-        }
-    }
 }
