@@ -69,12 +69,12 @@ def at_frequencies(frequencies, mask, *columns):
 
 # The benchmark plants the engine does not design yet (issue 11 is open on them): strict, so
 # the day the engine designs one, its test fails until this list is cut.
-NOT_YET_DESIGNED = {"valve-gain-25pct", "worn-valve"}
+NOT_YET_DESIGNED = {"valve-gain-25pct"}
 
 
 def plant_param(p):
     if p.stem in NOT_YET_DESIGNED:
-        reason = "issue 11: no design found yet for valve gain +-25 % (the search ends 0.2-1 dB short of M)"
+        reason = "issue 11: no design found yet for valve gain +-25 % (the search ends 0.014 dB short of M)"
         return pytest.param(p, id=p.stem, marks=pytest.mark.xfail(strict=True, reason=reason))
     return pytest.param(p, id=p.stem)
 

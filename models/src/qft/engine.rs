@@ -23,12 +23,12 @@
 //!    the dense grid, closed-loop poles of every plant), and `|F T|` within the bounds on the dense
 //!    tracking grid; a design that misses any spec is an error, never a result.
 //!
-//! Where no loop can be shaped (steps 3-4 fail), the whole design is tried again with half and
-//! then a quarter of the reserve ([`RESERVE_STEPS`]): a plant with a wider uncertainty may be
-//! served by a loop that takes more of the allowed spread, if the prefilter still fits in the
-//! band that is left. Where no reserve serves, the next structure of the library
-//! ([`crate::qft::structures::LIBRARY`], simplest first) is tried, within the time budget. The
-//! outcome says which structure and reserve the design was made with.
+//! Each structure of the library ([`crate::qft::structures::LIBRARY`], simplest first) is tried
+//! in turn within the time budget, first with the smallest prefilter reserve of
+//! [`RESERVE_STEPS`] (the loop may take the most of the allowed spread), and with a larger one
+//! only where the prefilter cannot fit the band the loop leaves; where no loop can be shaped
+//! (steps 3-4 fail), the next structure is tried. The outcome says which structure and reserve
+//! the design was made with.
 
 use std::time::Instant;
 
@@ -574,7 +574,8 @@ fn design_with_reserve(
         let found: Searched = search::search(&problem, &population, &settings);
         (generations, evaluations) = (generations + found.generations, evaluations + found.evaluations);
         // The search resumes from the better half of its population; the other half is drawn
-        // afresh, so that it can leave the region the added bounds have just closed.
+        // again from the seed (the first round's random points, scored against the new bounds),
+        // so that it can leave the region the added bounds have just closed.
         population = found.population[..found.population.len().div_ceil(2)].to_vec();
         time.shaping += clock.elapsed().as_secs_f64();
         let (gain, cost) = match found.score {

@@ -181,9 +181,9 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// The stabilizing gains (dB) of the nominal loop of `shape` (see the module docs), each
-    /// segment narrowed by [`STABILITY_MARGIN_DB`] at its ends and by [`DOWNWARD_MARGIN_DB`] above
-    /// a finite lower end.
+    /// The stabilizing gains (dB) of every witness's loop with `shape` (see the module docs):
+    /// each segment ends [`STABILITY_MARGIN_DB`] below its upper end and starts
+    /// [`DOWNWARD_MARGIN_DB`] above a finite lower end.
     fn stabilizing(&self, shape: &Tf, on_grid: &[Complex64]) -> Vec<Interval> {
         self.witnesses.iter().fold(vec![Interval::ALL], |set, (g, g_on_grid)| {
             if set.is_empty() { set } else { intersect(&set, &stabilizing_for(g, g_on_grid, shape, on_grid)) }
@@ -220,7 +220,7 @@ fn stabilizing_for(g: &Tf, g_on_grid: &[Complex64], shape: &Tf, on_grid: &[Compl
         .map(|p| {
             // Where Im L = 0 between the two points, by linear interpolation of log |L|.
             let t = p[0].im / (p[0].im - p[1].im);
-            -5.0 * (p[0].norm_sqr().log10() * (1.0 - t) + p[1].norm_sqr().log10() * t)
+            -10.0 * (p[0].norm_sqr().log10() * (1.0 - t) + p[1].norm_sqr().log10() * t)
         })
         .collect();
     cuts.sort_by(f64::total_cmp);
@@ -264,7 +264,8 @@ fn distance(x: f64, set: &[Interval]) -> f64 {
 /// The least, over the finite ends of every set, of the worst distance to a set; with
 /// `stabilizing`, the last set is the stabilizing gains.
 fn least_violation(sets: &[Vec<Interval>], stabilizing: bool) -> Score {
-    let (mut least, mut at) = (NOTHING_ALLOWED_DB, sets.len() - 1);
+    // Where a set allows nothing, the violation is its own until some gain does worse.
+    let (mut least, mut at) = (NOTHING_ALLOWED_DB, sets.iter().position(Vec::is_empty).unwrap_or(sets.len() - 1));
     for x in sets.iter().flatten().flat_map(|iv| [iv.lo, iv.hi]).filter(|x| x.is_finite()) {
         // The worst distance at x, abandoned as soon as it reaches the least found so far.
         let mut worst = (0.0, 0);

@@ -26,7 +26,7 @@ impl Factor for Notch {
         Tf { num: second_order(x[0], x[1]), den: second_order(x[0], x[2]) }
     }
 
-    /// Neutral: equal dampings, in the middle of the range (in log).
+    /// Neutral: equal dampings (0.5), at the log-middle of the frequency range.
     fn start(&self, frequencies: (f64, f64)) -> Vec<f64> {
         vec![(frequencies.0 * frequencies.1).sqrt(), 0.5, 0.5]
     }
