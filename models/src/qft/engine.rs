@@ -567,7 +567,7 @@ fn design_with_reserve(
     let unity = Tf::gain(1.0);
     let mut corrections = Vec::new();
     let mut witnesses: Vec<usize> = Vec::new();
-    let (found, gain, cost, first, dense_tracking) = loop {
+    let (found, controller, gain, cost, first, dense_tracking) = loop {
         let clock = Instant::now();
         let problem =
             witnesses.iter().fold(Problem::new(structure, &bounds, nominal, range), |p, &w| p.with_witness(&plants[w]));
@@ -596,7 +596,7 @@ fn design_with_reserve(
         });
         time.verify += clock.elapsed().as_secs_f64();
         let Some((w, kind, excess_db)) = dense_violation(&full, tracking.as_ref(), specs, o.reserve) else {
-            break (found, gain, cost, full, tracking.expect("computed when the loop is stable"));
+            break (found, controller, gain, cost, full, tracking.expect("computed when the loop is stable"));
         };
         if corrections.len() + witnesses.len() >= o.max_corrections {
             return Err(shaping_failure(structure.values(&found.best, range), w, kind, excess_db, false));
@@ -622,7 +622,6 @@ fn design_with_reserve(
         time.bounds += clock.elapsed().as_secs_f64();
         corrections.push((w, kind));
     };
-    let controller = Problem::new(structure, &bounds, nominal, range).controller(&found.best, gain);
 
     let clock = Instant::now();
     let bands = |a: &Analysis| -> Vec<Band> {
