@@ -67,19 +67,7 @@ def at_frequencies(frequencies, mask, *columns):
     )
 
 
-# The benchmark plants the engine does not design yet (issue 11 is open on them): strict, so
-# the day the engine designs one, its test fails until this list is cut.
-NOT_YET_DESIGNED = {"valve-gain-25pct"}
-
-
-def plant_param(p):
-    if p.stem in NOT_YET_DESIGNED:
-        reason = "issue 11: no design found yet for valve gain +-25 % (the search ends 0.014 dB short of M)"
-        return pytest.param(p, id=p.stem, marks=pytest.mark.xfail(strict=True, reason=reason))
-    return pytest.param(p, id=p.stem)
-
-
-@pytest.mark.parametrize("plant", [pytest.param(None, id="default"), *map(plant_param, PLANT_FILES)])
+@pytest.mark.parametrize("plant", [pytest.param(None, id="default"), *(pytest.param(p, id=p.stem) for p in PLANT_FILES)])
 def test_design_meets_every_spec_by_the_numpy_reference(plant, tmp_path):
     summary, written = design(plant, tmp_path)
     specs = written["specs"]

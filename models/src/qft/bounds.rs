@@ -356,11 +356,13 @@ fn tracking_allowed(
         good
     };
     let steps = (SCAN_DB.1 - SCAN_DB.0).round() as usize;
+    let (first, last, below) = scan_window(rp, limit, steps);
+    let g = |k: usize| SCAN_DB.0 + k as f64;
     let mut out = Vec::new();
-    let mut start = if met(SCAN_DB.0) { Some(f64::NEG_INFINITY) } else { None };
-    let mut prev = SCAN_DB.0;
-    for k in 1..=steps {
-        let g = SCAN_DB.0 + k as f64;
+    let mut start = if below.unwrap_or_else(|| met(g(first))) { Some(f64::NEG_INFINITY) } else { None };
+    let mut prev = g(first);
+    for k in first + 1..=last {
+        let g = g(k);
         let ok = met(g);
         match (start, ok) {
             (None, true) => start = Some(refine(g, prev)),
@@ -376,6 +378,33 @@ fn tracking_allowed(
         out.push(Interval { lo, hi: f64::INFINITY });
     }
     out
+}
+
+/// The scan steps `first..=last` of [`tracking_allowed`] whose outcome is not known in advance
+/// (the same 1 dB grid, so the bound is the same as a scan of every step), and the outcome below
+/// `first` where known. With `x = |L|` of every plant below `EPS`, `|T| = x / |1 + L|` spreads
+/// over the plants by their gain ratio `rp_max / rp_min` times a factor within
+/// `((1 - EPS)/(1 + EPS))^±2`; with every `x` above `X = (sqrt(l) + 1)/(sqrt(l) - 1)` the
+/// spread is at most `((X + 1)/(X - 1))^2 = l`, the limit: met. Neither region can hold the
+/// critical point, where `x = 1`.
+fn scan_window(rp: &[f64], limit: f64, steps: usize) -> (usize, usize, Option<bool>) {
+    const EPS: f64 = 0.01;
+    let (lo, hi) = rp.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| (lo.min(r), hi.max(r)));
+    let step_of = |gain_db: f64| ((gain_db - SCAN_DB.0).max(0.0) as usize).min(steps);
+    let ratio = (hi / lo).powi(2);
+    let factor = ((1.0 + EPS) / (1.0 - EPS)).powi(2);
+    let (first, below) = if ratio * factor <= limit {
+        (step_of(20.0 * (EPS / hi).log10()), Some(true))
+    } else if ratio / factor > limit {
+        (step_of(20.0 * (EPS / hi).log10()), Some(false))
+    } else {
+        (0, None)
+    };
+    let root = limit.sqrt();
+    // Past the first step above X / rp_min the scan has nothing left to find.
+    let last =
+        if root > 1.0 { steps.min(step_of(20.0 * ((root + 1.0) / (root - 1.0) / lo).log10()) + 1) } else { steps };
+    (first, last.max(first), below)
 }
 
 /// The U-contour: the robust stability bound of the high-frequency template, a vertical segment
@@ -453,6 +482,36 @@ mod tests {
             }
         }
         edges
+    }
+
+    #[test]
+    fn the_tracking_scan_skips_only_gains_whose_outcome_the_spread_limits_give() {
+        let steps = (SCAN_DB.1 - SCAN_DB.0).round() as usize;
+        let mut skipped = 0;
+        for w in [0.01, 1.0, 10.0, 100.0] {
+            let t = paper_template(w);
+            let rp: Vec<f64> = t.outline_offsets().iter().map(|o| 10f64.powf(o.1 / 20.0)).collect();
+            let spread = t.extents().1.1 - t.extents().1.0;
+            // Below, near and above the template's own gain spread, which the spread tends to
+            // at low loop gains.
+            for allowed_db in [1e-4, 0.5 * spread, spread - 0.05, spread + 0.5, 3.0 * spread + 1.0] {
+                let spec = PointSpec::Tracking { allowed_db };
+                let (first, last, below) = scan_window(&rp, 10f64.powf(allowed_db / 10.0), steps);
+                for phase in (0..360).step_by(20).map(|p| -(p as f64)) {
+                    let met = |k: usize| spec.excess_db(&t.outline, t.nominal, phase, SCAN_DB.0 + k as f64) <= 0.0;
+                    for k in 0..first {
+                        assert_eq!(Some(met(k)), below, "w {w} allowed {allowed_db} phase {phase} step {k}");
+                    }
+                    for k in last..=steps {
+                        assert!(met(k), "w {w} allowed {allowed_db} phase {phase} step {k}");
+                    }
+                }
+                skipped += first + steps - last;
+            }
+        }
+        // The window is what makes the many tracking bounds affordable: over these 20 cases more
+        // than half of the steps are skipped.
+        assert!(skipped > 10 * steps, "{skipped} of {}", 20 * steps);
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //! 1. **Templates** ([`crate::qft::templates`]) of the plant grid at the design frequencies and at
 //!    [`GUARD_FREQUENCIES`] log-spaced guard frequencies from the first design frequency to the
 //!    top of the dense grid (robust stability must hold at every frequency, not only at ten).
-//! 2. **Bounds** ([`crate::qft::bounds`]): robust tracking at the design frequencies, robust stability
+//! 2. **Bounds** ([`crate::qft::bounds`]): robust tracking at the design frequencies and at the
+//!    guard frequencies between them, robust stability
 //!    (and the optional sensitivity, input-disturbance and control-effort specs) at design and
 //!    guard frequencies. The tracking bounds ask for `(1 - reserve)` of the allowed spread, so
 //!    that the prefilter has a band of at least `reserve` times the allowed spread to fit in:
@@ -509,35 +510,47 @@ fn design_frequency_bounds(
 ) -> Result<Vec<Bound>, Failure> {
     let mut bounds = Vec::new();
     for (t, point) in setup.design_templates.iter().zip(&point_bounds.design) {
-        let tracking = PointSpec::Tracking { allowed_db: (1.0 - reserve) * allowed_at(specs, t.w) };
-        let mut here = match bounds_for(t, &[tracking], o) {
-            // Empty with the whole allowed spread too: no controller of any structure meets it.
-            Err(e @ QftDesignError::EmptyBound { .. })
-                if bounds_for(t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o).is_err() =>
-            {
-                return Err(Failure::Error(e));
-            }
-            Err(QftDesignError::EmptyBound { frequency, bound }) => {
-                let c = Closest {
-                    structure: "",
-                    values: Vec::new(),
-                    frequency,
-                    bound,
-                    violation_db: f64::INFINITY,
-                    out_of_time: false,
-                };
-                return Err(Failure::Shaping(c));
-            }
-            other => other?,
-        };
+        let mut here = tracking_bound(t, specs, o, reserve)?;
         here.extend(point.iter().cloned());
         if !jointly_satisfiable(&here) {
             check_spec_feasible(t, specs, o)?;
         }
         bounds.extend(here);
     }
+    // Tracking holds between the design frequencies too (the dense check asks it): the guard
+    // frequencies in their range carry a tracking bound, so that the search sees it at once
+    // rather than one correction at a time.
+    for t in setup.guard_templates.iter().filter(|t| t.w < specs.frequencies[specs.frequencies.len() - 1]) {
+        bounds.extend(tracking_bound(t, specs, o, reserve)?);
+    }
     bounds.extend(point_bounds.guard.iter().cloned());
     Ok(bounds)
+}
+
+/// The tracking bound at `t`'s frequency with `1 - reserve` of the allowed spread. Where it is
+/// empty, the attempt fails; where it is empty with the whole allowed spread too, no controller
+/// of any structure meets it and the design ends.
+fn tracking_bound(t: &Template, specs: &Specs, o: &Options, reserve: f64) -> Result<Vec<Bound>, Failure> {
+    let tracking = PointSpec::Tracking { allowed_db: (1.0 - reserve) * allowed_at(specs, t.w) };
+    match bounds_for(t, &[tracking], o) {
+        Err(e @ QftDesignError::EmptyBound { .. })
+            if bounds_for(t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o).is_err() =>
+        {
+            Err(Failure::Error(e))
+        }
+        Err(QftDesignError::EmptyBound { frequency, bound }) => {
+            let c = Closest {
+                structure: "",
+                values: Vec::new(),
+                frequency,
+                bound,
+                violation_db: f64::INFINITY,
+                out_of_time: false,
+            };
+            Err(Failure::Shaping(c))
+        }
+        other => Ok(other?),
+    }
 }
 
 /// [`design`] with one structure and one reserve from the bounds of that reserve, adding the time

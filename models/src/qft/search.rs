@@ -266,16 +266,23 @@ fn distance(x: f64, set: &[Interval]) -> f64 {
 fn least_violation(sets: &[Vec<Interval>], stabilizing: bool) -> Score {
     // Where a set allows nothing, the violation is its own until some gain does worse.
     let (mut least, mut at) = (NOTHING_ALLOWED_DB, sets.iter().position(Vec::is_empty).unwrap_or(sets.len() - 1));
+    // The sets in the order they are checked: the one that last ended a check first, as it is
+    // likely to end the next one too.
+    let mut order: Vec<usize> = (0..sets.len()).collect();
     for x in sets.iter().flatten().flat_map(|iv| [iv.lo, iv.hi]).filter(|x| x.is_finite()) {
-        // The worst distance at x, abandoned as soon as it reaches the least found so far.
+        // The worst distance at x (the first such set on ties), abandoned as soon as it reaches
+        // the least found so far.
         let mut worst = (0.0, 0);
-        for (i, set) in sets.iter().enumerate() {
-            let d = distance(x, set);
-            if d > worst.0 {
+        for k in 0..order.len() {
+            let i = order[k];
+            let d = distance(x, &sets[i]);
+            if d >= least {
+                order.swap(0, k);
+                worst.0 = d;
+                break;
+            }
+            if d > worst.0 || (d == worst.0 && i < worst.1) {
                 worst = (d, i);
-                if d >= least {
-                    break;
-                }
             }
         }
         if worst.0 < least {
@@ -302,7 +309,7 @@ pub struct Settings {
 impl Settings {
     /// The defaults for a structure of `dimension` variables.
     pub fn for_dimension(dimension: usize, seed: u64, deadline: Option<Instant>) -> Settings {
-        Settings { seed, generations: 100 + 100 * dimension, patience: 60, tolerance: 1e-4, deadline }
+        Settings { seed, generations: 100 + 100 * dimension, patience: 40, tolerance: 1e-3, deadline }
     }
 }
 
