@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use models::qft::analysis::{Analysis, analyze, dense_grid};
 
 use super::inputs::{InputError, PlantArgs, design};
+use super::paper::number;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -79,8 +80,30 @@ fn table(r: &Analysis) -> String {
         verdict(r.stability_met),
         r.m_bound
     );
+    out += &weighted_lines(r);
     out += &format!("unstable closed loops            {}\n", r.unstable);
     out += &format!("nominal crossover |G0 K| = 1     {}\n", rad_s(r.crossover_rad_s));
     out += &format!("nominal bandwidth |T0| = -3 dB   {}\n", rad_s(r.bandwidth_rad_s));
     out
+}
+
+/// One line per weighted spec of the analysis: its worst value, where, the limit there and the
+/// verdict.
+pub fn weighted_lines(r: &Analysis) -> String {
+    r.weighted
+        .iter()
+        .map(|w| {
+            let unit = if w.kind.unit().is_empty() { String::new() } else { format!(" {}", w.kind.unit()) };
+            format!(
+                "worst {} = {}{unit} at {:.3} rad/s  {} (limit there {}, on {}..{} rad/s)\n",
+                w.kind.symbol(),
+                number(w.worst),
+                w.frequency,
+                verdict(w.met),
+                number(w.limit_at_worst),
+                w.from,
+                w.to
+            )
+        })
+        .collect()
 }

@@ -10,8 +10,11 @@ use std::sync::LazyLock;
 
 use clap::builder::PossibleValue;
 use models::lti::tf::Tf;
+use models::plant::UncertaintyBox;
+use models::qft::QftDesignError;
 use models::qft::design::Design;
 use models::qft::engine::{self, BUDGET, Choice, Options, Outcome};
+use models::qft::specs::{Specs, Weighted, WeightedSpec};
 use models::qft::structures::LIBRARY;
 
 use super::CommandError;
@@ -40,38 +43,104 @@ impl clap::ValueEnum for StructureArg {
     }
 }
 
+/// The options of the design engine, shared by `qft design` and `qft all`.
 #[derive(clap::Args, Debug)]
-pub struct Args {
+pub struct DesignArgs {
     /// Plant file (TOML, one table per parameter); default: the paper's actuator (Table 1).
     #[arg(long, value_name = "FILE.toml")]
-    plant: Option<PathBuf>,
+    pub plant: Option<PathBuf>,
+    /// Grid points per parameter, all ten varied (3 = the paper's 3^10 plants), 2 to 4.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub grid: usize,
+    /// Specs to design for: `paper` or a design JSON file whose `specs` are used.
+    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
+    pub specs: String,
+    /// Robust stability bound on |L/(1+L)|, replacing the specs' M.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub m: Option<f64>,
+    /// Sensitivity peak: |1/(1+L)| <= MS for every plant at every dense frequency (0.01..1000
+    /// rad/s), replacing the specs' sensitivity spec.
+    #[arg(long, value_name = "MS", allow_negative_numbers = true)]
+    pub ms: Option<f64>,
+    /// Controller structure, from the library.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub structure: StructureArg,
+    /// Seconds the search may take over all structures.
+    #[arg(long, value_name = "SECONDS", default_value_t = BUDGET, allow_negative_numbers = true)]
+    pub budget: f64,
+    /// Seed of the search: the same seed gives the same design, bit for bit.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads; default: one per core. The design does not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Prefilter order (raised automatically if no fit of that order exists).
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub order: usize,
+}
+
+/// What the engine runs on, from [`DesignArgs`].
+pub struct Prepared {
+    pub uncertainty: UncertaintyBox,
+    pub specs: Specs,
+    pub options: Options,
+    pool: rayon::ThreadPool,
+}
+
+impl Prepared {
+    /// Runs the design engine on the threads asked for.
+    pub fn design(&self) -> Result<Outcome, QftDesignError> {
+        self.pool.install(|| engine::design(&self.uncertainty, &self.specs, &self.options))
+    }
+}
+
+impl DesignArgs {
+    /// Checks the flags and reads the plant and the specs.
+    pub fn prepare(&self) -> Result<Prepared, CommandError> {
+        if !(2..=4).contains(&self.grid) {
+            return Err(flag("grid", self.grid, "give 2 to 4 points per parameter (3 is the paper's 3^10 grid)"));
+        }
+        if !(1..=8).contains(&self.order) {
+            return Err(flag("order", self.order, "give a prefilter order from 1 to 8"));
+        }
+        if !(self.budget > 0.0 && self.budget.is_finite()) {
+            return Err(flag("budget", self.budget, "give a finite number of seconds greater than 0"));
+        }
+        let pool = thread_pool(self.threads)?;
+        let plant = PlantArgs { plant: self.plant.clone(), vary: String::new(), points: self.grid };
+        let uncertainty = plant.uncertainty()?;
+        let mut specs = design(&self.specs)?.specs;
+        if let Some(m) = self.m {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(flag("m", m, "give a finite bound on |L/(1+L)| greater than 0 (the paper uses 1.4)"));
+            }
+            specs.m = m;
+        }
+        if let Some(ms) = self.ms {
+            if !(ms.is_finite() && ms > 0.0) {
+                return Err(flag("ms", ms, "give a finite bound on |1/(1+L)| greater than 0 (2.0 is a 6 dB margin)"));
+            }
+            specs = specs.with(WeightedSpec::peak(Weighted::Sensitivity, ms));
+        }
+        let options = Options {
+            points: self.grid,
+            structure: self.structure.0,
+            seed: self.seed,
+            budget: self.budget,
+            prefilter_order: self.order,
+            ..Options::default()
+        };
+        Ok(Prepared { uncertainty, specs, options, pool })
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub design: DesignArgs,
     /// Where to write the design JSON.
     #[arg(long, value_name = "FILE.json", default_value = "design.json")]
     out: PathBuf,
-    /// Grid points per parameter, all ten varied (3 = the paper's 3^10 plants), 2 to 4.
-    #[arg(long, value_name = "N", default_value_t = 3)]
-    grid: usize,
-    /// Specs to design for: `paper` or a design JSON file whose `specs` are used.
-    #[arg(long, value_name = "paper|FILE.json", default_value = "paper")]
-    specs: String,
-    /// Robust stability bound on |L/(1+L)|, replacing the specs' M.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    m: Option<f64>,
-    /// Controller structure, from the library.
-    #[arg(long, value_enum, default_value = "auto")]
-    structure: StructureArg,
-    /// Seconds the search may take over all structures.
-    #[arg(long, value_name = "SECONDS", default_value_t = BUDGET, allow_negative_numbers = true)]
-    budget: f64,
-    /// Seed of the search: the same seed gives the same design, bit for bit.
-    #[arg(long, value_name = "N", default_value_t = 0)]
-    seed: u64,
-    /// Worker threads; default: one per core. The design does not depend on it.
-    #[arg(long, value_name = "N")]
-    threads: Option<usize>,
-    /// Prefilter order (raised automatically if no fit of that order exists).
-    #[arg(long, value_name = "N", default_value_t = 3)]
-    order: usize,
     /// Print the summary as one JSON object instead of the table.
     #[arg(long)]
     json: bool,
@@ -82,34 +151,8 @@ fn flag(flag: &'static str, value: impl ToString, allowed: &'static str) -> Comm
 }
 
 pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
-    if !(2..=4).contains(&args.grid) {
-        return Err(flag("grid", args.grid, "give 2 to 4 points per parameter (3 is the paper's 3^10 grid)"));
-    }
-    if !(1..=8).contains(&args.order) {
-        return Err(flag("order", args.order, "give a prefilter order from 1 to 8"));
-    }
-    if !(args.budget > 0.0 && args.budget.is_finite()) {
-        return Err(flag("budget", args.budget, "give a finite number of seconds greater than 0"));
-    }
-    let pool = thread_pool(args.threads)?;
-    let plant = PlantArgs { plant: args.plant.clone(), vary: String::new(), points: args.grid };
-    let uncertainty = plant.uncertainty()?;
-    let mut specs = design(&args.specs)?.specs;
-    if let Some(m) = args.m {
-        if !(m.is_finite() && m > 0.0) {
-            return Err(flag("m", m, "give a finite bound on |L/(1+L)| greater than 0 (the paper uses 1.4)"));
-        }
-        specs.m = m;
-    }
-    let options = Options {
-        points: args.grid,
-        structure: args.structure.0,
-        seed: args.seed,
-        budget: args.budget,
-        prefilter_order: args.order,
-        ..Options::default()
-    };
-    let outcome = match pool.install(|| engine::design(&uncertainty, &specs, &options)) {
+    let prepared = args.design.prepare()?;
+    let outcome = match prepared.design() {
         Ok(o) => o,
         Err(e) => {
             eprintln!("qft: design failed: {e}");
@@ -236,6 +279,7 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         a.m_bound,
         a.m_bound - a.worst_m
     );
+    s += &super::analyze::weighted_lines(a);
     s += &format!("unstable closed loops             {}\n", a.unstable);
     let rad_s = |w: Option<f64>| w.map_or("none".into(), |w| format!("{w:.3} rad/s"));
     s += &format!("nominal crossover |G0 K| = 1      {}\n", rad_s(a.crossover_rad_s));

@@ -257,7 +257,7 @@ fn report() -> Report {
 }
 
 /// Five decimals, or five significant digits for small numbers such as the PDD2 gains.
-fn number(x: f64) -> String {
+pub fn number(x: f64) -> String {
     if x != 0.0 && x.abs() < 0.01 { format!("{x:.4e}") } else { format!("{x:.5}") }
 }
 

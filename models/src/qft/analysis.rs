@@ -1,6 +1,7 @@
 //! Robust analysis of a design over a plant set: tracking spread and bounds at the design
 //! frequencies, the worst `|L/(1+L)|` on a dense grid, closed-loop stability of every plant,
-//! nominal crossover and bandwidth.
+//! nominal crossover and bandwidth, and each weighted spec of the design
+//! ([`crate::qft::specs::Weighted`]) on the dense frequencies of its range.
 //!
 //! `L = G K` is the loop, `T = L/(1+L)` the closed loop without prefilter, `F T` with it.
 //! The plant sweep runs on all cores (rayon); each plant is evaluated from its parameters in
@@ -15,6 +16,7 @@ use crate::lti::poly::Poly;
 use crate::lti::tf::{Tf, db, logspace};
 use crate::plant::Plant;
 use crate::qft::design::Design;
+use crate::qft::specs::{Weighted, WeightedSpec};
 
 /// The dense frequency grid of the analysis: `n` log-spaced points from 0.01 to 1000 rad/s.
 pub fn dense_grid(n: usize) -> Vec<f64> {
@@ -55,6 +57,45 @@ pub struct Analysis {
     pub crossover_rad_s: Option<f64>,
     /// Nominal closed loop `|T0|` = -3 dB, rad/s (the first crossing).
     pub bandwidth_rad_s: Option<f64>,
+    /// Each weighted spec of the design, in the order of its specs; in JSON each under its key
+    /// (`sensitivity`, ...).
+    #[serde(serialize_with = "by_key")]
+    #[serde(flatten)]
+    pub weighted: Vec<WeightedResult>,
+}
+
+/// How the plant set does against one weighted spec, on its frequencies
+/// ([`WeightedSpec::frequencies`]: the dense ones and the design ones in its range).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WeightedResult {
+    #[serde(skip)]
+    pub kind: Weighted,
+    /// The worst value: `max_p |X_p|` at the frequency where it is largest relative to the
+    /// weight (absolute, not dB).
+    pub worst: f64,
+    /// Where, rad/s.
+    pub frequency: f64,
+    /// `|W|` there.
+    pub limit_at_worst: f64,
+    /// `max_p |X_p| <= |W|` at every frequency of the range.
+    pub met: bool,
+    pub from: f64,
+    pub to: f64,
+    /// The frequencies checked, and at each `max_p |X_p|` and `|W|`: the curves of the report's
+    /// plot.
+    pub frequencies: Vec<f64>,
+    pub max: Vec<f64>,
+    pub limit: Vec<f64>,
+}
+
+/// The weighted results as a map from each kind's key, for `#[serde(flatten)]`.
+fn by_key<S: serde::Serializer>(results: &[WeightedResult], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut map = s.serialize_map(Some(results.len()))?;
+    for r in results {
+        map.serialize_entry(r.kind.key(), r)?;
+    }
+    map.end()
 }
 
 /// Extremes over a chunk of plants, merged across threads.
@@ -155,6 +196,7 @@ pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]
     let within_bounds = (0..freqs.len()).all(|i| pf_max_db[i] <= upper_db[i] && pf_min_db[i] >= lower_db[i]);
     let worst_m = ext.worst_t2.sqrt();
     let nominal_loop = nominal.tf().series(&design.controller);
+    let weighted = specs.weighted.iter().map(|spec| weighted(plants, design, spec, dense)).collect();
     Analysis {
         plants: plants.len(),
         frequencies: freqs.clone(),
@@ -176,6 +218,54 @@ pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]
         dense: dense.len(),
         crossover_rad_s: first_crossing(&nominal_loop, dense, 0.0),
         bandwidth_rad_s: first_crossing(&nominal_loop.feedback(&Tf::gain(1.0)), dense, -3.0),
+        weighted,
+    }
+}
+
+/// The plants' largest `|X|` against `spec` at its frequencies. With `G = g/den` and
+/// `D = den + g K` at `jw`: `|S| = |den|/|D|`, `|G S| = g/|D|`, `|K S| = |K| |den|/|D|`.
+fn weighted(plants: &[Plant], design: &Design, spec: &WeightedSpec, dense: &[f64]) -> WeightedResult {
+    let w = spec.frequencies(dense, &design.specs.frequencies);
+    let k: Vec<Complex64> = w.iter().map(|&w| design.controller.freqresp(w)).collect();
+    let kind = spec.kind;
+    let max2 = plants
+        .par_chunks(256)
+        .map(|chunk| {
+            let mut max2 = vec![0.0f64; w.len()];
+            for p in chunk {
+                let kernel = DenseKernel::new(p);
+                for i in 0..w.len() {
+                    let den = kernel.den(w[i]);
+                    let d2 = (den + kernel.g * k[i]).norm_sqr();
+                    let x2 = match kind {
+                        Weighted::Sensitivity => den.norm_sqr() / d2,
+                        Weighted::InputDisturbance => kernel.g * kernel.g / d2,
+                        Weighted::ControlEffort => k[i].norm_sqr() * den.norm_sqr() / d2,
+                    };
+                    max2[i] = max2[i].max(x2);
+                }
+            }
+            max2
+        })
+        .reduce(|| vec![0.0; w.len()], |a, b| a.iter().zip(&b).map(|(x, y)| x.max(*y)).collect());
+    let max: Vec<f64> = max2.iter().map(|x| x.sqrt()).collect();
+    let limit: Vec<f64> = w.iter().map(|&w| spec.limit(w)).collect();
+    let worst = (0..w.len()).max_by(|&a, &b| (max[a] / limit[a]).total_cmp(&(max[b] / limit[b])));
+    let (worst, frequency, limit_at_worst) = match worst {
+        Some(i) => (max[i], w[i], limit[i]),
+        None => (0.0, f64::NAN, f64::NAN),
+    };
+    WeightedResult {
+        kind,
+        worst,
+        frequency,
+        limit_at_worst,
+        met: max.iter().zip(&limit).all(|(x, l)| x <= l),
+        from: spec.from,
+        to: spec.to,
+        frequencies: w,
+        max,
+        limit,
     }
 }
 
@@ -223,6 +313,13 @@ impl DenseKernel {
         let re = (c4 * w2 - c2) * w2 + c0 + self.g * k_re;
         let im = (c1 - c3 * w2) * w + self.g * k_im;
         (re * re + im * im) * inv_k2
+    }
+
+    /// `den(jw)`.
+    fn den(&self, w: f64) -> Complex64 {
+        let [c0, c1, c2, c3, c4] = self.c;
+        let w2 = w * w;
+        Complex64::new((c4 * w2 - c2) * w2 + c0, (c1 - c3 * w2) * w)
     }
 
     fn g2_over_t2_at(&self, dl: &DenseLoop, i: usize) -> f64 {

@@ -9,13 +9,17 @@
 //!     "frequencies": [0.01, 0.05, ...],
 //!     "upper": {"num": [...], "den": [...]},
 //!     "lower": {"num": [...], "den": [...]},
-//!     "m": 1.4
+//!     "m": 1.4,
+//!     "sensitivity": {"weight": {"num": [2.0], "den": [1.0]}, "from": 0.01, "to": 1000}
 //!   }
 //! }
 //! ```
-//! Coefficients are in descending powers of `s` (python-control order). The file is read
-//! strictly: an unknown or missing key, a non-finite coefficient, an improper controller or
-//! prefilter, or a spec out of range is an error naming the field.
+//! Coefficients are in descending powers of `s` (python-control order). `sensitivity`,
+//! `input_disturbance` and `control_effort` are optional ([`crate::qft::specs::Weighted`]): for
+//! every plant, `|1/(1+L)|`, `|G/(1+L)|` (N/V) or `|K/(1+L)|` (V/N) at most `|weight(jw)|` for
+//! `from <= w <= to` rad/s. The file is read strictly: an unknown or missing key, a non-finite
+//! coefficient, an improper controller, prefilter or weight, or a spec out of range is an error
+//! naming the field.
 
 use std::path::Path;
 
@@ -24,7 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::lti::tf::{Tf, TfData};
 use crate::qft::DesignError;
-use crate::qft::specs::Specs;
+use crate::qft::specs::{Specs, Weighted, WeightedSpec};
 
 /// Controller, prefilter and the specs they were designed for.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,6 +60,32 @@ struct SpecsData {
     #[serde(deserialize_with = "object")]
     lower: TfData,
     m: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "some_object")]
+    sensitivity: Option<WeightedData>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "some_object")]
+    input_disturbance: Option<WeightedData>,
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "some_object")]
+    control_effort: Option<WeightedData>,
+}
+
+impl SpecsData {
+    /// The entry of `kind`.
+    fn weighted(&mut self, kind: Weighted) -> &mut Option<WeightedData> {
+        match kind {
+            Weighted::Sensitivity => &mut self.sensitivity,
+            Weighted::InputDisturbance => &mut self.input_disturbance,
+            Weighted::ControlEffort => &mut self.control_effort,
+        }
+    }
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WeightedData {
+    #[serde(deserialize_with = "object")]
+    weight: TfData,
+    from: f64,
+    to: f64,
 }
 
 impl Design {
@@ -93,11 +123,19 @@ impl Design {
         controller.check_proper("controller")?;
         let prefilter = tf_field(&data.prefilter, "prefilter")?;
         prefilter.check_proper("prefilter")?;
+        let mut data_specs = data.specs;
+        let mut weighted = Vec::new();
+        for kind in Weighted::ALL {
+            if let Some(w) = data_specs.weighted(kind).take() {
+                weighted.push(weighted_spec(kind, &w)?);
+            }
+        }
         let specs = Specs {
-            frequencies: data.specs.frequencies,
-            upper: tf_field(&data.specs.upper, "specs.upper")?,
-            lower: tf_field(&data.specs.lower, "specs.lower")?,
-            m: data.specs.m,
+            upper: tf_field(&data_specs.upper, "specs.upper")?,
+            lower: tf_field(&data_specs.lower, "specs.lower")?,
+            frequencies: data_specs.frequencies,
+            m: data_specs.m,
+            weighted,
         };
         check_specs(&specs)?;
         Ok(Design { controller, prefilter, specs })
@@ -105,16 +143,19 @@ impl Design {
 
     /// The JSON form, pretty-printed.
     pub fn to_json(&self) -> String {
-        let data = DesignData {
-            controller: self.controller.to_data(),
-            prefilter: self.prefilter.to_data(),
-            specs: SpecsData {
-                frequencies: self.specs.frequencies.clone(),
-                upper: self.specs.upper.to_data(),
-                lower: self.specs.lower.to_data(),
-                m: self.specs.m,
-            },
+        let mut specs = SpecsData {
+            frequencies: self.specs.frequencies.clone(),
+            upper: self.specs.upper.to_data(),
+            lower: self.specs.lower.to_data(),
+            m: self.specs.m,
+            sensitivity: None,
+            input_disturbance: None,
+            control_effort: None,
         };
+        for w in &self.specs.weighted {
+            *specs.weighted(w.kind) = Some(WeightedData { weight: w.weight.to_data(), from: w.from, to: w.to });
+        }
+        let data = DesignData { controller: self.controller.to_data(), prefilter: self.prefilter.to_data(), specs };
         serde_json::to_string_pretty(&data).expect("a design of finite numbers always serialises")
     }
 }
@@ -138,6 +179,34 @@ fn tf_field(data: &TfData, field: &str) -> Result<Tf, DesignError> {
         }
     }
     Ok(Tf::from_data(data, field)?)
+}
+
+/// The weighted spec of `kind` from its JSON entry `specs.<key>`: a proper weight that is not
+/// zero, and `0 < from < to`, all finite.
+fn weighted_spec(kind: Weighted, data: &WeightedData) -> Result<WeightedSpec, DesignError> {
+    let field = format!("specs.{}", kind.key());
+    let weight = tf_field(&data.weight, &format!("{field}.weight"))?;
+    weight.check_proper(&format!("{field}.weight"))?;
+    if !(data.from.is_finite() && data.from > 0.0) {
+        return Err(DesignError::BadSpec {
+            field: format!("{field}.from"),
+            value: data.from,
+            allowed: "a finite frequency in rad/s greater than 0".into(),
+        });
+    }
+    if !(data.to.is_finite() && data.to > data.from) {
+        return Err(DesignError::BadSpec {
+            field: format!("{field}.to"),
+            value: data.to,
+            allowed: format!("a finite frequency in rad/s greater than `from` ({})", data.from),
+        });
+    }
+    Ok(WeightedSpec { kind, weight, from: data.from, to: data.to })
+}
+
+/// [`object`] for an optional entry: present means an object.
+fn some_object<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Option<T>, D::Error> {
+    object(d).map(Some)
 }
 
 /// Reads a `T` only from a JSON object. serde's derived structs also accept an array of the

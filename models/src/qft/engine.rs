@@ -57,17 +57,6 @@ pub const GUARD_FREQUENCIES: usize = 120;
 /// is the plants' own resonance spread (|L| << 1 there), which no feedback changes.
 pub const DENSE_TRACKING: usize = 200;
 
-/// Optional weights of the extra spec types, as transfer functions of frequency.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Weights {
-    /// `|1/(1+L)| <= |Ws(jw)|`.
-    pub sensitivity: Option<Tf>,
-    /// `|G/(1+L)| <= |Wd(jw)|`.
-    pub input_disturbance: Option<Tf>,
-    /// `|K/(1+L)| <= |Wu(jw)|`.
-    pub control_effort: Option<Tf>,
-}
-
 /// Which structures the engine tries.
 #[derive(Debug, Clone, Copy)]
 pub enum Choice {
@@ -116,7 +105,6 @@ pub struct Options {
     /// Corrections allowed after the first shaping; with 0, any violation the dense check finds
     /// is an error.
     pub max_corrections: usize,
-    pub weights: Weights,
 }
 
 impl Default for Options {
@@ -133,7 +121,6 @@ impl Default for Options {
             reserve: 0.2,
             pair: None,
             max_corrections: 30,
-            weights: Weights::default(),
         }
     }
 }
@@ -245,13 +232,11 @@ fn check_options(specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
 pub const M_MARGIN: f64 = 0.01;
 
 /// The single-plant specs at `w`: stability with `M` times `(1 - margin)` (the design's bounds
-/// take [`M_MARGIN`], the spec-infeasibility check none) and any weighted spec.
-fn point_specs(specs: &Specs, weights: &Weights, w: f64, margin: f64) -> Vec<PointSpec> {
-    let mag = |t: &Option<Tf>| t.as_ref().map(|t| t.freqresp(w).norm());
+/// take [`M_MARGIN`], the spec-infeasibility check none) and each weighted spec whose range holds
+/// `w`, its weight likewise tightened.
+fn point_specs(specs: &Specs, w: f64, margin: f64) -> Vec<PointSpec> {
     let mut out = vec![PointSpec::Stability { m: specs.m * (1.0 - margin) }];
-    out.extend(mag(&weights.sensitivity).map(|ws| PointSpec::Sensitivity { ws }));
-    out.extend(mag(&weights.input_disturbance).map(|wd| PointSpec::InputDisturbance { wd }));
-    out.extend(mag(&weights.control_effort).map(|wu| PointSpec::ControlEffort { wu }));
+    out.extend(specs.weighted.iter().filter(|s| s.holds_at(w)).map(|s| s.kind.point_spec(s.limit(w) * (1.0 - margin))));
     out
 }
 
@@ -292,6 +277,9 @@ fn dense_violation(
     let Some(tracking) = tracking.filter(|_| dense.stability_met && dense.unstable == 0) else {
         return Some((dense.worst_m_frequency, BoundKind::Stability, crate::lti::tf::db(dense.worst_m / specs.m)));
     };
+    if let Some(r) = dense.weighted.iter().find(|r| !r.met) {
+        return Some((r.frequency, r.kind.bound_kind(), crate::lti::tf::db(r.worst / r.limit_at_worst)));
+    }
     (0..tracking.frequencies.len())
         .map(|i| (tracking.frequencies[i], tracking.spread_db[i] - (1.0 - 0.5 * reserve) * tracking.allowed_db[i]))
         .filter(|&(_, excess)| excess > 0.0)
@@ -435,7 +423,7 @@ struct PointBounds {
 impl PointBounds {
     fn new(setup: &Setup, specs: &Specs, o: &Options) -> Result<PointBounds, QftDesignError> {
         let of = |templates: &[Template]| -> Result<Vec<Vec<Bound>>, QftDesignError> {
-            templates.iter().map(|t| bounds_for(t, &point_specs(specs, &o.weights, t.w, M_MARGIN), o)).collect()
+            templates.iter().map(|t| bounds_for(t, &point_specs(specs, t.w, M_MARGIN), o)).collect()
         };
         // The design frequencies first: an empty bound there is named before any at a guard frequency.
         let design = of(&setup.design_templates)?;
@@ -450,7 +438,7 @@ impl PointBounds {
 /// overlap, so a design pays for the extra bounds only then.
 fn check_spec_feasible(t: &Template, specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
     let mut list = vec![PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }];
-    list.extend(point_specs(specs, &o.weights, t.w, 0.0));
+    list.extend(point_specs(specs, t.w, 0.0));
     let together = bounds_for(t, &list, o)?;
     if jointly_satisfiable(&together) {
         return Ok(());
@@ -629,7 +617,7 @@ fn design_with_reserve(
         let clock = Instant::now();
         let list = match kind {
             BoundKind::Tracking => vec![PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, w) }],
-            _ => point_specs(specs, &o.weights, w, M_MARGIN),
+            _ => point_specs(specs, w, M_MARGIN),
         };
         bounds.extend(bounds_for(&t, &list, o)?);
         time.bounds += clock.elapsed().as_secs_f64();
@@ -700,6 +688,9 @@ fn verified(a: &Analysis, specs: &Specs, dense_w: f64, dense_excess: f64) -> Res
     let fail = |frequency, bound, value, limit| Err(QftDesignError::Verification { frequency, bound, value, limit });
     if !a.stability_met || a.unstable > 0 {
         return fail(a.worst_m_frequency, BoundKind::Stability, a.worst_m, specs.m);
+    }
+    if let Some(r) = a.weighted.iter().find(|r| !r.met) {
+        return fail(r.frequency, r.kind.bound_kind(), r.worst, r.limit_at_worst);
     }
     for i in 0..a.frequencies.len() {
         if a.spread_db[i] > a.allowed_db[i] {

@@ -1,8 +1,13 @@
 //! The specifications a QFT design is made for: design frequencies, tracking bounds `Bu`/`Bl`
-//! and the robust stability margin `M` (paper section IV).
+//! and the robust stability margin `M` (paper section IV), and optionally the weighted specs
+//! ([`Weighted`]): a closed-loop transfer function of every plant held under a weight `|W(jw)|`
+//! over a frequency range.
+
+use serde::Serialize;
 
 use crate::lti::poly::Poly;
 use crate::lti::tf::Tf;
+use crate::qft::bounds::{BoundKind, PointSpec};
 
 /// The paper's design frequencies in rad/s (its text's "15" is "1, 5").
 pub const PAPER_FREQUENCIES: [f64; 10] = [0.01, 0.05, 0.1, 0.5, 1.0, 5.0, 10.0, 50.0, 70.0, 100.0];
@@ -21,6 +26,108 @@ pub struct Specs {
     pub lower: Tf,
     /// Bound on `|L/(1+L)|` for every plant at every frequency.
     pub m: f64,
+    /// The weighted specs, at most one of each kind, in the order of [`Weighted::ALL`].
+    pub weighted: Vec<WeightedSpec>,
+}
+
+/// The kinds of weighted spec: for every plant, `|X(jw)| <= |W(jw)|` on a frequency range,
+/// where `X` is the closed-loop transfer function the kind names. Adding a kind is adding a
+/// variant and its row in each method below.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Weighted {
+    /// `|S| = |1/(1+L)|`: the output sensitivity (its peak bounds the gain and phase margins).
+    Sensitivity,
+    /// `|G S| = |G/(1+L)|`, N/V: how much a valve voltage offset or disturbance moves the force.
+    InputDisturbance,
+    /// `|K S| = |K/(1+L)|`, V/N: the valve voltage the controller asks per newton of reference
+    /// or sensor noise.
+    ControlEffort,
+}
+
+impl Weighted {
+    pub const ALL: [Weighted; 3] = [Weighted::Sensitivity, Weighted::InputDisturbance, Weighted::ControlEffort];
+
+    /// The key in the design JSON's `specs` and in `qft analyze --json`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Weighted::Sensitivity => "sensitivity",
+            Weighted::InputDisturbance => "input_disturbance",
+            Weighted::ControlEffort => "control_effort",
+        }
+    }
+
+    /// The closed-loop magnitude the spec bounds, as a reader writes it.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Weighted::Sensitivity => "|S|",
+            Weighted::InputDisturbance => "|G S|",
+            Weighted::ControlEffort => "|K S|",
+        }
+    }
+
+    /// The unit of that magnitude for the force loop.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Weighted::Sensitivity => "",
+            Weighted::InputDisturbance => "N/V",
+            Weighted::ControlEffort => "V/N",
+        }
+    }
+
+    /// The bound kind of this spec.
+    pub fn bound_kind(self) -> BoundKind {
+        match self {
+            Weighted::Sensitivity => BoundKind::Sensitivity,
+            Weighted::InputDisturbance => BoundKind::InputDisturbance,
+            Weighted::ControlEffort => BoundKind::ControlEffort,
+        }
+    }
+
+    /// The single-frequency spec with the weight's magnitude `limit` there.
+    pub fn point_spec(self, limit: f64) -> PointSpec {
+        match self {
+            Weighted::Sensitivity => PointSpec::Sensitivity { ws: limit },
+            Weighted::InputDisturbance => PointSpec::InputDisturbance { wd: limit },
+            Weighted::ControlEffort => PointSpec::ControlEffort { wu: limit },
+        }
+    }
+}
+
+/// One weighted spec: `|X(jw)| <= |weight(jw)|` for `from <= w <= to` rad/s.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeightedSpec {
+    pub kind: Weighted,
+    pub weight: Tf,
+    pub from: f64,
+    pub to: f64,
+}
+
+impl WeightedSpec {
+    /// A constant bound `limit` on every frequency of the dense grid (0.01..1000 rad/s): what
+    /// `qft design --ms 2.0` writes.
+    pub fn peak(kind: Weighted, limit: f64) -> WeightedSpec {
+        WeightedSpec { kind, weight: Tf::gain(limit), from: 0.01, to: 1000.0 }
+    }
+
+    /// Whether the spec holds at `w`.
+    pub fn holds_at(&self, w: f64) -> bool {
+        self.from <= w && w <= self.to
+    }
+
+    /// `|W(jw)|`.
+    pub fn limit(&self, w: f64) -> f64 {
+        self.weight.freqresp(w).norm()
+    }
+
+    /// The frequencies the spec is checked at: those of `dense` and of `design` in its range,
+    /// ascending, each once.
+    pub fn frequencies(&self, dense: &[f64], design: &[f64]) -> Vec<f64> {
+        let mut w: Vec<f64> = dense.iter().chain(design).copied().filter(|&w| self.holds_at(w)).collect();
+        w.sort_by(f64::total_cmp);
+        w.dedup();
+        w
+    }
 }
 
 impl Specs {
@@ -31,7 +138,20 @@ impl Specs {
         let upper = Tf { num: Poly::new(vec![1.0 / 2.8, 1.0]), den: lag(4.0).series(&lag(7.0)).series(&lag(8.0)).den };
         let resonance = Poly::new(vec![1.0 / 50.0, 9.6 / 50.0, 1.0]);
         let lower = Tf { num: Poly::constant(1.0), den: lag(4.8).series(&lag(80.0)).den.mul(&resonance) };
-        Specs { frequencies: PAPER_FREQUENCIES.to_vec(), upper, lower, m: PAPER_M }
+        Specs { frequencies: PAPER_FREQUENCIES.to_vec(), upper, lower, m: PAPER_M, weighted: Vec::new() }
+    }
+
+    /// The weighted spec of `kind`, if given.
+    pub fn weighted(&self, kind: Weighted) -> Option<&WeightedSpec> {
+        self.weighted.iter().find(|s| s.kind == kind)
+    }
+
+    /// These specs with `spec` in place of any of its kind.
+    pub fn with(mut self, spec: WeightedSpec) -> Specs {
+        self.weighted.retain(|s| s.kind != spec.kind);
+        self.weighted.push(spec);
+        self.weighted.sort_by_key(|s| Weighted::ALL.iter().position(|&k| k == s.kind));
+        self
     }
 
     /// `|Bu| dB - |Bl| dB` at each design frequency: the spread the plant set may have.
