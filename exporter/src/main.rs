@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use cmd::{all, analyze, campaign, design, export, inputs, paper, step};
+use cmd::{all, analyze, campaign, design, export, inputs, paper, plant, step};
 
 #[derive(Parser)]
 #[command(name = "qft", version, about = "Robust QFT control design of a hydraulic force actuator")]
@@ -28,6 +28,8 @@ enum Command {
     Design(design::Args),
     /// The reproduction report: every figure of the paper beside ours, with a verdict.
     Paper(paper::Args),
+    /// The default plant file, commented (--template), to start a plant of one's own from.
+    Plant(plant::Args),
     /// Write parts of a design for other tools.
     #[command(subcommand)]
     Export(Export),
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Command::Analyze(args) => analyze::run(&args).map_err(|e| e.to_string()),
         Command::Design(args) => design::run(&args).map_err(|e| e.to_string()),
         Command::Paper(args) => paper::run(&args).map_err(|e| e.to_string()),
+        Command::Plant(args) => plant::run(&args).map_err(|e| e.to_string()),
         Command::All(args) => all::run(&args).map_err(|e| e.to_string()),
         Command::Export(Export::Fmu(args)) => export::run_fmu(&args).map_err(|e| e.to_string()),
         Command::Export(Export::Report(args)) => export::run_report(&args).map_err(|e| e.to_string()),

@@ -9,11 +9,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use models::plant::UncertaintyBox;
 use models::qft::design::Design;
-use models::qft::engine::{Options, design};
 
 use super::CommandError;
+use super::design::{DesignArgs, Prepared};
 use super::paper::reproduction_json;
 use crate::write::fmu::export_fmus;
 use crate::write::index::index_md;
@@ -25,9 +24,16 @@ use models::fmu::FMUS;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Plant file (TOML); default: the paper's actuator.
-    #[arg(long, value_name = "FILE.toml")]
-    plant: Option<PathBuf>,
+    #[command(flatten)]
+    design: DesignArgs,
+    /// Export this design JSON instead of designing one (the design options other than
+    /// `--plant` then do not apply).
+    #[arg(
+        long = "design",
+        value_name = "FILE.json",
+        conflicts_with_all = ["specs", "m", "ms", "structure", "budget", "seed", "order"]
+    )]
+    given: Option<PathBuf>,
     /// Output folder, created if missing.
     #[arg(long, value_name = "DIR", default_value = "out")]
     out: PathBuf,
@@ -47,56 +53,71 @@ fn write(path: &Path, text: &str) -> Result<(), WriteError> {
 }
 
 pub fn run(args: &Args) -> Result<ExitCode, CommandError> {
-    let uncertainty = super::inputs::uncertainty(args.plant.as_deref())?;
+    let prepared = args.design.prepare()?;
+    let given = args.given.as_ref().map(|p| super::inputs::design(&p.display().to_string())).transpose()?;
     let staged = Staged::new(&args.out, "all")?;
-    let designed = build(&uncertainty, staged.path())?;
+    let designed = build(&prepared, given, staged.path())?;
     let outputs = outputs();
     staged.publish(&outputs.iter().map(String::as_str).collect::<Vec<_>>())?;
-    println!("wrote {} (see {})", args.out.display(), args.out.join("index.md").display());
-    Ok(if designed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    if designed {
+        println!("wrote {} (see {})", args.out.display(), args.out.join("index.md").display());
+        Ok(ExitCode::SUCCESS)
+    } else {
+        println!("no design: wrote only {} and the plant", args.out.join("report.html").display());
+        Ok(ExitCode::from(1))
+    }
 }
 
-/// Writes every file into `dir`; `Ok(false)` when no design meets the specs (only the report
-/// is written then, saying which spec failed where).
-fn build(uncertainty: &UncertaintyBox, dir: &Path) -> Result<bool, WriteError> {
+/// Writes every file into `dir`: `given` or, without it, the design the engine makes; `Ok(false)`
+/// when no design meets the specs (only the report and the plant are written then, the report
+/// saying which spec failed where).
+fn build(prepared: &Prepared, given: Option<Design>, dir: &Path) -> Result<bool, WriteError> {
     const STAGES: usize = 6;
-    let outcome = stage(1, STAGES, "design (templates .. verify)", || {
-        design(uncertainty, &models::qft::specs::Specs::paper(), &Options::default())
-    });
-    let outcome = match outcome {
-        Ok(o) => o,
-        Err(why) => {
-            eprintln!("qft: no design meets the specs: {why}");
-            let reference = Design::paper();
-            let failure = format!("{why}. The plots show the paper's design on this plant for reference.");
-            stage(2, 2, "report.html", || {
-                write_report(&reference, uncertainty, Some(failure), None, &reproduction_json(), dir)
-            })?;
-            return Ok(false);
-        }
+    let uncertainty = &prepared.uncertainty;
+    write(&dir.join(PLANT), &super::plant::plant_file(uncertainty))?;
+    let (d, origin) = match given {
+        Some(d) => (d, None),
+        None => match stage(1, STAGES, "design (templates .. verify)", || prepared.design()) {
+            Ok(outcome) => {
+                eprintln!(
+                    "      {}, cost {:.3e} V/N (the paper's K: {:.3e} V/N)",
+                    super::design::origin(&outcome),
+                    outcome.cost,
+                    models::qft::engine::cost(&Design::paper().controller, &outcome.design.specs)
+                );
+                let origin = Some(super::design::origin(&outcome));
+                (outcome.design, origin)
+            }
+            Err(why) => {
+                eprintln!("qft: no design meets the specs: {why}");
+                let reference = Design::paper();
+                let failure = format!("{why}. The plots show the paper's design on this plant for reference.");
+                stage(2, 2, "report.html", || {
+                    write_report(&reference, uncertainty, Some(failure), None, &reproduction_json(), dir)
+                })?;
+                return Ok(false);
+            }
+        },
     };
-    let d = &outcome.design;
-    eprintln!(
-        "      {}, cost {:.3e} V/N (the paper's K: {:.3e} V/N)",
-        super::design::origin(&outcome),
-        outcome.cost,
-        models::qft::engine::cost(&Design::paper().controller, &d.specs)
-    );
+    let d = &d;
     write(&dir.join("design.json"), &d.to_json())?;
     let fmus = stage(2, STAGES, "FMUs", || export_fmus(d, uncertainty, dir))?;
     stage(3, STAGES, "SSP systems", || write_ssps(d, uncertainty, &fmus, dir))?;
     stage(4, STAGES, "Modelica package", || export_modelica(d, uncertainty, dir))?;
-    let origin = Some(super::design::origin(&outcome));
     stage(5, STAGES, "report.html", || write_report(d, uncertainty, None, origin, &reproduction_json(), dir))?;
-    stage(6, STAGES, "index.md", || write(&dir.join("index.md"), &index_md()))?;
+    stage(6, STAGES, "index.md", || write(&dir.join("index.md"), &index_md(&d.specs)))?;
     Ok(true)
 }
 
-/// Everything `qft all` writes, so a run replaces exactly what an earlier run left: the design,
-/// every FMU of the registry, the SSP systems, the Modelica package, the report and `index.md`.
+/// The plant file `qft all` writes beside the exports: the plant it used.
+const PLANT: &str = "plant.toml";
+
+/// Everything `qft all` writes, so a run replaces exactly what an earlier run left: the plant,
+/// the design, every FMU of the registry, the SSP systems, the Modelica package, the report and
+/// `index.md` (a run without a design writes only the plant and the report: the rest goes).
 fn outputs() -> Vec<String> {
     let fmus = FMUS.iter().map(|e| format!("{}.fmu", e.identifier));
     let ssps = crate::write::ssp::LoopPlant::ALL.map(|p| p.file_name().to_string());
     let rest = [crate::write::modelica::PACKAGE, "report.html", "index.md"].map(String::from);
-    std::iter::once("design.json".to_string()).chain(fmus).chain(ssps).chain(rest).collect()
+    [PLANT, "design.json"].map(String::from).into_iter().chain(fmus).chain(ssps).chain(rest).collect()
 }

@@ -10,6 +10,7 @@ pub mod design;
 pub mod export;
 pub mod inputs;
 pub mod paper;
+pub mod plant;
 pub mod step;
 
 use inputs::InputError;

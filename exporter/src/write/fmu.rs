@@ -41,7 +41,7 @@ fn write_fmu(entry: &Entry, sources: &Sources, so: &Path, out: &Path) -> Result<
     let info = (entry.info)(sources);
     let path = out.join(format!("{}.fmu", info.model_identifier));
     let binary = std::fs::read(so).map_err(write_error(so))?;
-    let (xml, doc) = (model_description(&info), index_html(&info, entry.equations));
+    let (xml, doc) = (model_description(&info), index_html(&info, entry.equations, &sources.design.specs.describe()));
     let resource = entry.resource.zip((entry.resource_text)(sources));
     write_atomic(&path, |file| {
         let mut zip = zip::ZipWriter::new(file);

@@ -2,9 +2,12 @@
 //! to run it in fmpy, libcosim, rumoca and OpenModelica.
 
 use models::fmu::FMUS;
+use models::qft::specs::Specs;
 
-/// `index.md`: what each file is (the FMUs' lines from the registry) and how to run it.
-pub fn index_md() -> String {
+/// `index.md`: what each file is (the FMUs' lines from the registry), the specs the design meets,
+/// and how to run it.
+pub fn index_md(specs: &Specs) -> String {
+    let specs: String = specs.describe().iter().map(|line| format!("- {line}\n")).collect();
     let fmus: String = FMUS.iter().map(|e| format!("| `{}.fmu` | {} |\n", e.identifier, e.summary)).collect();
     "# hydraulic-qft output\n\n\
      | file | what it is |\n|---|---|\n\
@@ -14,8 +17,12 @@ pub fn index_md() -> String {
         + "| `ClosedLoop.ssp` | SSP 1.0 system: reference -> controller -> linear plant, F fed back |\n\
      | `ClosedLoopNonlinear.ssp` | the same with the nonlinear plant |\n\
      | `HydraulicQft/` | self-contained Modelica package with the models and `ClosedLoop` examples |\n\
-     | `report.html` | the design report: Nichols chart, bounds, closed-loop plots, spec margins, the paper reproduced |\n\n\
-     ## Run it\n\n\
+     | `report.html` | the design report: Nichols chart, bounds, closed-loop plots, spec margins, the paper reproduced |\n\
+     | `plant.toml` | the plant (uncertainty box) the design was made and verified for |\n\n\
+     ## Specs\n\n\
+     What the design was made for; `report.html` checks each on the full 3^10 plant grid:\n\n"
+        + &specs
+        + "\n## Run it\n\n\
      ```sh\n\
      # fmpy (pip install fmpy): one FMU, then the closed loop\n\
      fmpy simulate ActuatorLinear.fmu\n\

@@ -270,6 +270,47 @@ fn prefilter_fit(d: &ReportData) -> String {
     .to_svg()
 }
 
+/// Each weighted spec: the plants' largest `|X|` over its frequencies against its weight, dB.
+fn weighted_plots(a: &Analysis) -> String {
+    a.weighted
+        .iter()
+        .map(|w| {
+            let curve = |v: &[f64]| w.frequencies.iter().zip(v).map(|(&f, &x)| (f, db(x))).collect::<Vec<_>>();
+            let (max, limit) = (curve(&w.max), curve(&w.limit));
+            let (lo, hi) = max
+                .iter()
+                .chain(&limit)
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
+            let unit = if w.kind.unit().is_empty() { String::new() } else { format!(", {}", w.kind.unit()) };
+            Plot {
+                title: format!(
+                    "{}: worst {} over {} plants against its weight",
+                    w.kind.bound_kind(),
+                    w.kind.symbol(),
+                    a.plants
+                ),
+                x_label: "frequency (rad/s)".into(),
+                y_label: format!("{} (dB{unit})", w.kind.symbol()),
+                x_log: true,
+                x_range: (w.from.max(0.01), w.to.min(1000.0)),
+                y_range: ((lo - 5.0).max(hi - 120.0), hi + 5.0),
+                series: vec![
+                    Series::line(&format!("max over plants of {}", w.kind.symbol()), "#1f77b4", max),
+                    Series::many("weight |W|", "#d62728", Style::Line { width: 1.5, dashed: true }, vec![limit]),
+                    Series::many(
+                        "worst",
+                        "#000000",
+                        Style::Markers { radius: 4.0 },
+                        vec![vec![(w.frequency, db(w.worst))]],
+                    ),
+                ],
+                labels: vec![],
+            }
+            .to_svg()
+        })
+        .collect()
+}
+
 /// A dB figure: four decimals, or two significant digits when smaller than that shows.
 fn db_text(x: f64) -> String {
     if x != 0.0 && x.abs() < 5e-4 { format!("{x:.1e}") } else { format!("{x:.4}") }
@@ -312,6 +353,23 @@ fn spec_table(a: &Analysis) -> String {
         a.m_bound,
         verdict(a.stability_met)
     );
+    for w in &a.weighted {
+        let _ = writeln!(
+            s,
+            "<tr><td>worst {} over {} plants, {}..{} rad/s ({})</td><td>{:.4e} {} at {:.2} rad/s</td><td>{:.4e} \
+             there</td>{}</tr>",
+            w.kind.symbol(),
+            a.plants,
+            w.from,
+            w.to,
+            w.kind.bound_kind(),
+            w.worst,
+            w.kind.unit(),
+            w.frequency,
+            w.limit_at_worst,
+            verdict(w.met)
+        );
+    }
     let _ = writeln!(
         s,
         "<tr><td>plants with an unstable closed loop</td><td>{}</td><td>0</td>{}</tr>",
@@ -368,7 +426,12 @@ fn tf_html(name: &str, t: &Tf) -> String {
 /// The page. `reproduction` is the JSON of `qft paper --json`.
 fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String {
     let a = &d.analysis;
-    let all_met = a.tracking_met && a.within_bounds && a.stability_met && a.unstable == 0 && d.failure.is_none();
+    let all_met = a.tracking_met
+        && a.within_bounds
+        && a.stability_met
+        && a.unstable == 0
+        && a.weighted.iter().all(|w| w.met)
+        && d.failure.is_none();
     let status = match &d.failure {
         Some(why) => format!("<p class=\"bad\"><b>No design meets the specs.</b> {}</p>", escape(why)),
         None if all_met => "<p class=\"ok\"><b>Every spec is met</b> on the full 3^10 plant grid.</p>".into(),
@@ -377,7 +440,7 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
     let body = format!(
         "<h1>QFT design report: hydraulic force actuator</h1>\n{status}\n\
          <section id=\"design\"><h2>Design</h2>\n{origin}{k}{cost}{f}</section>\n\
-         <section id=\"specs\"><h2>Specs and margins</h2>\n{table}</section>\n\
+         <section id=\"specs\"><h2>Specs and margins</h2>\n{table}{weighted}</section>\n\
          <section id=\"nichols\"><h2>Nichols chart</h2>\n<p>Templates of the loop L = G K at the design frequencies \
          (filled: convex hull; dashed: non-convex boundary), the combined tracking and stability bounds (dots), the \
          U-contour, and the nominal loop with the design frequencies marked.</p>\n{nichols}</section>\n\
@@ -390,6 +453,7 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
         cost = cost_html(d),
         f = tf_html("F(s)", &d.design.prefilter),
         table = spec_table(a),
+        weighted = weighted_plots(a),
         nichols = nichols(d),
         bode_t = bode(d, false),
         bode_ft = bode(d, true),

@@ -154,10 +154,40 @@ impl Specs {
         self
     }
 
+    /// One line per spec, as a reader of the exported files wants them.
+    pub fn describe(&self) -> Vec<String> {
+        let freqs: Vec<String> = self.frequencies.iter().map(f64::to_string).collect();
+        let mut out = vec![
+            format!(
+                "robust tracking: for every plant, |F T| between |Bl| and |Bu| at {} rad/s; Bu(s) = {}, Bl(s) = {}",
+                freqs.join(", "),
+                tf_text(&self.upper),
+                tf_text(&self.lower)
+            ),
+            format!("robust stability: |L/(1+L)| <= {} for every plant at every frequency", self.m),
+        ];
+        out.extend(self.weighted.iter().map(|w| {
+            format!(
+                "{} for every plant on {}..{} rad/s; W(s) = {}",
+                w.kind.bound_kind(),
+                w.from,
+                w.to,
+                tf_text(&w.weight)
+            )
+        }));
+        out
+    }
+
     /// `|Bu| dB - |Bl| dB` at each design frequency: the spread the plant set may have.
     pub fn allowed_db(&self) -> Vec<f64> {
         self.frequencies.iter().map(|&w| self.upper.mag_db(w) - self.lower.mag_db(w)).collect()
     }
+}
+
+/// `[num] / [den]`, descending powers of `s`.
+fn tf_text(t: &Tf) -> String {
+    let list = |p: &Poly| p.coeffs().iter().map(f64::to_string).collect::<Vec<_>>().join(", ");
+    format!("[{}] / [{}]", list(&t.num), list(&t.den))
 }
 
 #[cfg(test)]
