@@ -11,7 +11,9 @@
 //! dates, nothing), min and max swapped, the nominal moved out of its range, the unit changed,
 //! lines deleted, duplicated or swapped; for the design also degenerate transfer functions (empty
 //! or all-zero arrays, leading zeros, numerators of higher degree than denominators, unstable
-//! denominators) and frequencies that are empty, unsorted, repeated, zero or negative.
+//! denominators) and frequencies that are empty, unsorted, repeated, zero or negative; the
+//! fuzzed design carries one weighted spec of each kind, so their weights (improper too) and ranges
+//! (`from` not positive, `to` not above `from`) are mutated as well.
 //!
 //! Properties: no input panics (each call runs under `catch_unwind`; a panic fails the case with
 //! the input printed); every error is one line naming the parameter and field (plant), the JSON
@@ -36,11 +38,12 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use models::lti::LtiError;
+use models::lti::tf::Tf;
 use models::plant::PlantError;
 use models::plant::{Param, UncertaintyBox};
 use models::qft::design::Design;
 use models::qft::engine::{Options, design};
-use models::qft::specs::Specs;
+use models::qft::specs::{Specs, Weighted, WeightedSpec};
 use models::qft::{DesignError, QftDesignError};
 use proptest::prelude::*;
 use proptest::sample::Index;
@@ -582,6 +585,10 @@ fn plant_reader_names_the_mutated_field() {
 /// The JSON paths a design error may name.
 const TF_FIELDS: [&str; 4] = ["controller", "prefilter", "specs.upper", "specs.lower"];
 
+/// The weights of the weighted specs the fuzzed design carries, in reading order.
+const WEIGHT_FIELDS: [&str; 3] =
+    ["specs.sensitivity.weight", "specs.input_disturbance.weight", "specs.control_effort.weight"];
+
 /// The JSON path an error names (`""` for the top level).
 fn design_error_path(e: &DesignError) -> Option<String> {
     match e {
@@ -607,8 +614,15 @@ fn check_accepted_design(text: &str, d: &Design) -> Result<(), TestCaseError> {
             prop_assert!(!poly.is_zero(), "{name}: zero polynomial accepted from {text:?}");
         }
     }
-    for tf in [&d.controller, &d.prefilter] {
+    let weights = d.specs.weighted.iter().map(|w| &w.weight);
+    for tf in [&d.controller, &d.prefilter].into_iter().chain(weights) {
         prop_assert!(tf.num.degree() <= tf.den.degree(), "improper {tf:?} accepted from {text:?}");
+    }
+    for w in &d.specs.weighted {
+        prop_assert!(w.from.is_finite() && w.from > 0.0 && w.to.is_finite() && w.to > w.from, "{w:?} from {text:?}");
+        for poly in [&w.weight.num, &w.weight.den] {
+            prop_assert!(poly.coeffs().iter().all(|c| c.is_finite()) && !poly.is_zero(), "{w:?} from {text:?}");
+        }
     }
     let w = &d.specs.frequencies;
     prop_assert!(!w.is_empty() && w.iter().all(|w| w.is_finite() && *w > 0.0), "{w:?} from {text:?}");
@@ -694,16 +708,22 @@ fn check_design_error(text: &str, e: &DesignError) -> Result<(), TestCaseError> 
             }
         }
         DesignError::Empty { field, .. } | DesignError::ZeroPolynomial { field, .. } => {
-            let known = TF_FIELDS.iter().any(|t| *field == format!("{t}.num") || *field == format!("{t}.den"))
+            let known = TF_FIELDS
+                .iter()
+                .chain(&WEIGHT_FIELDS)
+                .any(|t| *field == format!("{t}.num") || *field == format!("{t}.den"))
                 || field == "specs.frequencies";
             prop_assert!(known && msg.contains(&format!("`{field}`")), "{msg}");
         }
         DesignError::BadSpec { field, value, .. } => {
-            let known = field == "specs.m" || field.starts_with("specs.frequencies[");
+            let range =
+                Weighted::ALL.iter().any(|k| ["from", "to"].iter().any(|e| *field == format!("specs.{}.{e}", k.key())));
+            let known = field == "specs.m" || field.starts_with("specs.frequencies[") || range;
             prop_assert!(known && msg.contains(&format!("`{field}`")) && msg.contains(&value.to_string()), "{msg}");
         }
         DesignError::Lti(LtiError::Improper { what, num_degree, den_degree }) => {
-            prop_assert!((what == "controller" || what == "prefilter") && num_degree > den_degree, "{msg}");
+            let known = what == "controller" || what == "prefilter" || WEIGHT_FIELDS.contains(&what.as_str());
+            prop_assert!(known && num_degree > den_degree, "{msg}");
             prop_assert!(msg.contains(what.as_str()) && msg.contains("improper"), "{msg}");
         }
         DesignError::Lti(_) | DesignError::Io { .. } => prop_assert!(false, "{e:?} names no JSON field: {msg}"),
@@ -869,8 +889,26 @@ fn render_child(
     (target, value)
 }
 
+/// The paper's design with one weighted spec of each kind, so that every key of the format is
+/// mutated.
+fn fuzzed_design() -> Design {
+    let weight = |num: &[f64], den: &[f64]| Tf::new(num.to_vec(), den.to_vec(), "weight").unwrap();
+    let mut d = Design::paper();
+    d.specs = d
+        .specs
+        .with(WeightedSpec::peak(Weighted::Sensitivity, 2.0))
+        .with(WeightedSpec { kind: Weighted::InputDisturbance, weight: weight(&[700.0], &[1.0]), from: 0.01, to: 10.0 })
+        .with(WeightedSpec {
+            kind: Weighted::ControlEffort,
+            weight: weight(&[0.01, 0.04], &[1.0, 10.0]),
+            from: 0.05,
+            to: 500.0,
+        });
+    d
+}
+
 fn paper_json() -> serde_json::Value {
-    serde_json::from_str(&Design::paper().to_json()).unwrap()
+    serde_json::from_str(&fuzzed_design().to_json()).unwrap()
 }
 
 /// Whether the error's path is about `at`: one of the two (indices dropped) is a prefix of the
@@ -948,7 +986,13 @@ fn design_reader_names_the_mutated_path() {
             JsonEdit::Replace(_) => {
                 let path = design_error_path(e).unwrap_or_default();
                 let syntax = matches!(e, DesignError::Syntax { .. }) && !msg.contains("number out of range");
-                prop_assert!(syntax || related(&path, &here), "`{here}` replaced: the error is about `{path}`: {msg}");
+                // `from` and `to` are checked as a pair: `to` must exceed `from`, whichever moved.
+                let pair = |p: &str| p.strip_suffix(".from").or_else(|| p.strip_suffix(".to")).map(String::from);
+                let same_range = pair(&path).is_some() && pair(&path) == pair(&here);
+                prop_assert!(
+                    syntax || related(&path, &here) || same_range,
+                    "`{here}` replaced: the error is about `{path}`: {msg}"
+                );
             }
             _ => {
                 // An array element deleted or duplicated: a shape error about that array.
@@ -997,6 +1041,18 @@ fn tf_shape() -> impl Strategy<Value = TfShape> {
 enum SpecsEdit {
     Frequencies(Vec<f64>),
     M(f64),
+    /// The range of the weighted spec `Weighted::ALL[kind]`.
+    Range {
+        kind: usize,
+        from: f64,
+        to: f64,
+    },
+}
+
+/// A fault the reader must report: of a transfer function, or of a spec value (its JSON path).
+enum Fault {
+    Tf(String),
+    Spec(String),
 }
 
 fn specs_edit() -> impl Strategy<Value = SpecsEdit> {
@@ -1009,9 +1065,10 @@ fn specs_edit() -> impl Strategy<Value = SpecsEdit> {
         any::<f64>().prop_filter("finite", |x| x.is_finite())
     ];
     prop_oneof![
-        prop::collection::vec(w, 0..12).prop_map(SpecsEdit::Frequencies),
+        prop::collection::vec(w.clone(), 0..12).prop_map(SpecsEdit::Frequencies),
         prop_oneof![Just(0.0), Just(-0.0), Just(-1.4), Just(1.4), Just(5e-324), Just(f64::MAX), -10.0..10.0f64]
             .prop_map(SpecsEdit::M),
+        (0..3usize, w.clone(), w).prop_map(|(kind, from, to)| SpecsEdit::Range { kind, from, to }),
     ]
 }
 
@@ -1027,10 +1084,11 @@ fn first_bad_frequency(w: &[f64]) -> Option<String> {
 /// Semantic mutations: degenerate transfer functions and specs, written as valid JSON.
 #[test]
 fn design_reader_checks_transfer_functions_and_specs() {
-    let strategy = (0..4usize, any::<bool>(), tf_shape(), prop::option::of(specs_edit()));
+    let strategy = (0..7usize, any::<bool>(), tf_shape(), prop::option::of(specs_edit()));
     fuzz(20_000, strategy, |(which, num, shape, specs)| {
         let mut v = paper_json();
-        let (tf_path, key) = (TF_FIELDS[which], if num { "num" } else { "den" });
+        let tf_path = if which < 4 { TF_FIELDS[which] } else { WEIGHT_FIELDS[which - 4] };
+        let key = if num { "num" } else { "den" };
         let slot = tf_path.split('.').fold(&mut v, |v, k| &mut v[k]);
         let original: Vec<f64> = serde_json::from_value(slot[key].clone()).unwrap();
         let coeffs = match &shape {
@@ -1044,6 +1102,10 @@ fn design_reader_checks_transfer_functions_and_specs() {
         match &specs {
             Some(SpecsEdit::Frequencies(w)) => v["specs"]["frequencies"] = serde_json::json!(w),
             Some(SpecsEdit::M(m)) => v["specs"]["m"] = serde_json::json!(m),
+            Some(SpecsEdit::Range { kind, from, to }) => {
+                let entry = &mut v["specs"][Weighted::ALL[*kind].key()];
+                (entry["from"], entry["to"]) = (serde_json::json!(from), serde_json::json!(to));
+            }
             None => {}
         }
         let text = if which % 2 == 0 { v.to_string() } else { serde_json::to_string_pretty(&v).unwrap() };
@@ -1057,7 +1119,7 @@ fn design_reader_checks_transfer_functions_and_specs() {
             Some(format!("empty {field}"))
         } else if degree(&coeffs).is_none() {
             Some(format!("zero {field}"))
-        } else if which < 2 && n_deg > d_deg {
+        } else if !(2..4).contains(&which) && n_deg > d_deg {
             Some(format!("improper {tf_path}"))
         } else {
             None
@@ -1067,11 +1129,41 @@ fn design_reader_checks_transfer_functions_and_specs() {
             Some(SpecsEdit::M(m)) if *m <= 0.0 => Some("specs.m".into()),
             _ => None,
         };
+        // A weighted spec is read after the others, its weight before its range.
+        let range_fault = match &specs {
+            Some(SpecsEdit::Range { kind, from, to }) => {
+                let key = Weighted::ALL[*kind].key();
+                if *from <= 0.0 {
+                    Some(format!("specs.{key}.from"))
+                } else if *to <= *from {
+                    Some(format!("specs.{key}.to"))
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        };
+        // The faults in reading order; the reader reports the first.
+        let weighted_tf = |k: usize| if which == 4 + k { tf_fault.clone().map(Fault::Tf) } else { None };
+        let weighted_range = |k: usize| match &specs {
+            Some(SpecsEdit::Range { kind, .. }) if *kind == k => range_fault.clone().map(Fault::Spec),
+            _ => None,
+        };
+        let first = [if which < 4 { tf_fault.clone().map(Fault::Tf) } else { None }, spec_fault.map(Fault::Spec)]
+            .into_iter()
+            .chain((0..3).flat_map(|k| [weighted_tf(k), weighted_range(k)]))
+            .flatten()
+            .next();
+        let (tf_fault, spec_fault) = match first {
+            Some(Fault::Tf(f)) => (Some(f), None),
+            Some(Fault::Spec(f)) => (None, Some(f)),
+            None => (None, None),
+        };
         match (tf_fault, spec_fault, &result) {
             (None, None, Ok(d)) => {
                 // Leading zeros are dropped: the design is the paper's.
                 if matches!(shape, TfShape::LeadingZeros(_)) && specs.is_none() {
-                    prop_assert_eq!(d, &Design::paper());
+                    prop_assert_eq!(d, &fuzzed_design());
                 }
             }
             (Some(fault), _, Err(e)) => {

@@ -32,6 +32,20 @@ Outputs of :func:`analyze` (per-frequency values are lists in the order of ``fre
                             -3 dB (exactly -3.0 dB, not -3.0103 = 10 log10(1/2))
     plants, frequencies
 
+For each weighted spec present in the design's specs (``sensitivity``, ``input_disturbance``,
+``control_effort``: ``{"weight": {"num", "den"}, "from", "to"}``), one more key of that name,
+checking X = 1/(1+L), G/(1+L) (N/V) or K/(1+L) (V/N) against |W(j w)| on its checked frequencies
+(the dense ones and the design ones with from <= w <= to, ascending, without duplicates):
+
+    frequencies             the checked frequencies
+    max                     max over plants of |X| at each
+    limit                   |W| at each
+    worst                   max over plants of |X| where max|X| / |W| is largest
+    frequency               that frequency (the lowest one on a tie)
+    limit_at_worst          |W| there
+    met                     max|X| <= |W| at every checked frequency
+    from, to                the spec's range
+
 Extra keys (diagnostics, not part of the Rust command's contract): ``bu_db``, ``bl_db``,
 ``max_pole_real``, ``template`` (plant template at w = 5 rad/s over the analysed grid: gain dB
 min/max, phase deg min/max with phase in (-360, 0]), ``dense``, ``vary``, ``points``.
@@ -83,6 +97,8 @@ UNITS = {
 
 DESIGN_FREQUENCIES = [0.01, 0.05, 0.1, 0.5, 1.0, 5.0, 10.0, 50.0, 70.0, 100.0]
 TEMPLATE_FREQUENCY = 5.0
+# The weighted specs a design's specs may hold, in the order they are reported.
+WEIGHTED_SPECS = ("sensitivity", "input_disturbance", "control_effort")
 
 # Paper values used by the sanity checks (Table 2: |Bu|, |Bl| dB; Table 3: max / min |T| dB
 # with ke, Ks, Kp, C, d varied over {min, nominal, max}, the other five at nominal).
@@ -288,6 +304,28 @@ def _phase_deg(g):
 # --------------------------------------------------------------------------------------------
 # Analysis
 # --------------------------------------------------------------------------------------------
+def _weighted_result(spec: dict, w: np.ndarray, x_max: np.ndarray) -> dict:
+    """The check of one weighted spec from max over plants of |X| (`x_max`) at the frequencies `w`
+    (any order, repeats allowed): restricted to from <= w <= to, sorted, duplicates dropped."""
+    lo, hi = float(spec["from"]), float(spec["to"])
+    keep = (w >= lo) & (w <= hi)
+    w_checked, first = np.unique(w[keep], return_index=True)
+    x = x_max[keep][first]
+    limit = np.abs(tf_resp(spec["weight"], w_checked))
+    i = int(np.argmax(x / limit))
+    return {
+        "worst": float(x[i]),
+        "frequency": float(w_checked[i]),
+        "limit_at_worst": float(limit[i]),
+        "met": bool(np.all(x <= limit)),
+        "from": lo,
+        "to": hi,
+        "frequencies": w_checked.tolist(),
+        "max": x.tolist(),
+        "limit": limit.tolist(),
+    }
+
+
 def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) -> dict:
     """Robust analysis of `design` (default: the paper's) on the grid of `plant` (default: the
     paper's Table 1) with the parameters in `vary` at `points` values each."""
@@ -312,6 +350,12 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
     bu_db = db(tf_resp(specs["upper"], wd))
     bl_db = db(tf_resp(specs["lower"], wd))
     k_dense = tf_resp(K, w_dense)
+    weighted = [key for key in WEIGHTED_SPECS if key in specs]
+    # max over plants of |S| and |G S| at w_all: the dense frequencies, then the design ones
+    w_all = np.concatenate([w_dense, wd])
+    k_all = np.concatenate([k_dense, k_d])
+    s_max = np.zeros(w_all.size)
+    gs_max = np.zeros(w_all.size)
 
     cl_max = np.full(wd.shape, -np.inf)
     cl_min = np.full(wd.shape, np.inf)
@@ -325,7 +369,8 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
     for start in range(0, n_plants, chunk):
         p = par[start : start + chunk]
         # design frequencies
-        L = plant_resp(p, wd) * k_d
+        g_d = plant_resp(p, wd)
+        L = g_d * k_d
         T = L / (1.0 + L)
         t_db = db(T)
         ft_db = db(f_d * T)
@@ -334,13 +379,21 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
         pf_max = np.maximum(pf_max, ft_db.max(axis=0))
         pf_min = np.minimum(pf_min, ft_db.min(axis=0))
         # dense grid: peak |T|
-        L = plant_resp(p, w_dense) * k_dense
+        g_dense = plant_resp(p, w_dense)
+        L = g_dense * k_dense
         mag = np.abs(L / (1.0 + L))
         i = int(np.argmax(mag))
         if mag.flat[i] > worst_m:
             worst_m = float(mag.flat[i])
             worst_w = float(w_dense[i % dense])
         del L, mag
+        if weighted:
+            g = np.concatenate([g_dense, g_d], axis=1)
+            return_diff = np.abs(1.0 + g * k_all)  # |1 + L| = 1 / |S|
+            s_max = np.maximum(s_max, 1.0 / return_diff.min(axis=0))
+            gs_max = np.maximum(gs_max, (np.abs(g) / return_diff).max(axis=0))
+            del g, return_diff
+        del g_dense
         # closed-loop poles
         poles = closed_loop_poles(p, K)
         re = poles.real.max(axis=1)
@@ -358,6 +411,10 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
     L_nom = lambda w: plant_resp(nom, w)[0] * tf_resp(K, w)  # noqa: E731
     crossover = _first_fall(lambda w: db(L_nom(w)), w_dense, 0.0)
     bandwidth = _first_fall(lambda w: db(L_nom(w) / (1.0 + L_nom(w))), w_dense, -3.0)
+
+    # K does not depend on the plant: max over plants of |K S| is |K| max |S|.
+    x_max = {"sensitivity": s_max, "input_disturbance": gs_max, "control_effort": np.abs(k_all) * s_max}
+    weighted_results = {key: _weighted_result(specs[key], w_all, x_max[key]) for key in weighted}
 
     return {
         "frequencies": wd.tolist(),
@@ -390,6 +447,7 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
         "dense": dense,
         "vary": vary,
         "points": n_points,
+        **weighted_results,
     }
 
 
@@ -409,6 +467,13 @@ def _print_table(r: dict) -> None:
         f"template at {t['frequency']} rad/s: {t['gain_db_min']:.4f}..{t['gain_db_max']:.4f} dB, "
         f"{t['phase_deg_min']:.4f}..{t['phase_deg_max']:.4f} deg"
     )
+    for key in WEIGHTED_SPECS:
+        if key in r:
+            x = r[key]
+            print(
+                f"{key} ({x['from']:g}..{x['to']:g} rad/s): worst {x['worst']:.9g} at {x['frequency']:.6g} rad/s, "
+                f"limit there {x['limit_at_worst']:.9g}, met {x['met']}"
+            )
 
 
 def main(argv=None) -> int:

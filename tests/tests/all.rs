@@ -98,3 +98,63 @@ fn an_output_folder_that_cannot_be_written_is_named() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_design_options_reach_the_design_and_the_plant_used_is_written() {
+    let out = scratch("options");
+    let o = qft(&["all", "--ms", "1.9", "--seed", "3", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let design: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("design.json")).unwrap()).unwrap();
+    assert_eq!(design["specs"]["sensitivity"]["weight"]["num"], serde_json::json!([1.9]));
+    // The plant written is the one used: here the paper's, read back to the same box.
+    let plant = std::fs::read_to_string(out.join("plant.toml")).unwrap();
+    assert_eq!(UncertaintyBox::from_toml_str(&plant).unwrap(), UncertaintyBox::paper());
+    // The specs are stated where a user of the exports reads them.
+    let index = std::fs::read_to_string(out.join("index.md")).unwrap();
+    assert!(index.contains("output sensitivity |1/(1+L)| <= Ws for every plant on 0.01..1000 rad/s"), "{index}");
+    let r = qft_json(&["analyze", "--json", "--design", out.join("design.json").to_str().unwrap()]);
+    assert_eq!(r["sensitivity"]["met"], true, "{}", r["sensitivity"]["worst"]);
+    assert!(r["sensitivity"]["worst"].as_f64().unwrap() <= 1.9);
+    let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(report.contains("worst |S| over 59049 plants"), "the report's spec table lacks |S|");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_given_design_is_exported_as_it_is_and_conflicts_with_the_design_options() {
+    let dir = scratch("given");
+    let given = dir.join("paper.json");
+    std::fs::write(&given, models::qft::design::Design::paper().to_json()).unwrap();
+    let out = dir.join("out");
+    let o = qft(&["all", "--design", given.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(!stderr.contains("[1/6] design"), "designed although a design was given: {stderr}");
+    assert_eq!(std::fs::read_to_string(out.join("design.json")).unwrap(), std::fs::read_to_string(&given).unwrap());
+    let o = qft(&["all", "--design", given.to_str().unwrap(), "--ms", "2", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("cannot be used with"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_plant_template_is_the_paper_plant_with_comments() {
+    let dir = scratch("template");
+    let file = dir.join("plant.toml");
+    let o = qft(&["plant", "--template", "--out", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(UncertaintyBox::from_toml_str(&text).unwrap(), UncertaintyBox::paper());
+    for p in models::plant::Param::ALL {
+        assert!(text.contains(&format!("# {}\n[{}]", p.description(), p.name())), "{}", p.name());
+    }
+    assert!(text.starts_with("# hydraulic-qft plant file"), "{text}");
+    // Without --out it goes to standard output, the same text.
+    assert_eq!(String::from_utf8(qft(&["plant", "--template"]).stdout).unwrap(), text);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -124,20 +124,20 @@ impl Design {
         let prefilter = tf_field(&data.prefilter, "prefilter")?;
         prefilter.check_proper("prefilter")?;
         let mut data_specs = data.specs;
-        let mut weighted = Vec::new();
-        for kind in Weighted::ALL {
-            if let Some(w) = data_specs.weighted(kind).take() {
-                weighted.push(weighted_spec(kind, &w)?);
-            }
-        }
-        let specs = Specs {
+        let mut specs = Specs {
             upper: tf_field(&data_specs.upper, "specs.upper")?,
             lower: tf_field(&data_specs.lower, "specs.lower")?,
-            frequencies: data_specs.frequencies,
+            frequencies: std::mem::take(&mut data_specs.frequencies),
             m: data_specs.m,
-            weighted,
+            weighted: Vec::new(),
         };
         check_specs(&specs)?;
+        // After the required specs, in the order they are written.
+        for kind in Weighted::ALL {
+            if let Some(w) = data_specs.weighted(kind).take() {
+                specs.weighted.push(weighted_spec(kind, &w)?);
+            }
+        }
         Ok(Design { controller, prefilter, specs })
     }
 
@@ -373,6 +373,55 @@ mod tests {
     fn design_file_round_trips() {
         let d = Design::paper();
         assert_eq!(Design::from_json(&d.to_json()).unwrap(), d);
+    }
+
+    fn with_every_weighted_spec() -> Design {
+        let mut d = Design::paper();
+        let tf = |num: &[f64], den: &[f64]| Tf::new(num.to_vec(), den.to_vec(), "w").unwrap();
+        d.specs = d
+            .specs
+            .with(WeightedSpec { kind: Weighted::ControlEffort, weight: tf(&[0.05], &[1.0]), from: 0.01, to: 1000.0 })
+            .with(WeightedSpec::peak(Weighted::Sensitivity, 2.0))
+            .with(WeightedSpec {
+                kind: Weighted::InputDisturbance,
+                weight: tf(&[1e-3, 0.0], &[1.0, 1.0]),
+                from: 0.01,
+                to: 10.0,
+            });
+        d
+    }
+
+    #[test]
+    fn weighted_specs_round_trip_in_their_order_and_a_file_without_them_is_unchanged() {
+        let d = with_every_weighted_spec();
+        let kinds: Vec<Weighted> = d.specs.weighted.iter().map(|w| w.kind).collect();
+        assert_eq!(kinds, Weighted::ALL);
+        assert_eq!(Design::from_json(&d.to_json()).unwrap(), d);
+        let v: serde_json::Value = serde_json::from_str(&d.to_json()).unwrap();
+        assert_eq!(v["specs"]["input_disturbance"]["weight"]["num"], serde_json::json!([1e-3, 0.0]));
+        assert_eq!(v["specs"]["sensitivity"]["to"], serde_json::json!(1000.0));
+        assert!(!Design::paper().to_json().contains("sensitivity"));
+    }
+
+    #[test]
+    fn bad_weighted_specs_name_the_field() {
+        let refused = |key: &str, field: &str, value: serde_json::Value| {
+            let mut v: serde_json::Value = serde_json::from_str(&with_every_weighted_spec().to_json()).unwrap();
+            v["specs"][key][field] = value;
+            Design::from_json(&v.to_string()).unwrap_err()
+        };
+        let err = refused("sensitivity", "to", serde_json::json!(0.01));
+        assert!(matches!(&err, DesignError::BadSpec { field, .. } if field == "specs.sensitivity.to"), "{err}");
+        let err = refused("control_effort", "from", serde_json::json!(0.0));
+        assert!(matches!(&err, DesignError::BadSpec { field, .. } if field == "specs.control_effort.from"), "{err}");
+        let err = refused("input_disturbance", "weight", serde_json::json!({"num": [1.0, 0.0], "den": [1.0]}));
+        assert!(err.to_string().contains("specs.input_disturbance.weight is improper"), "{err}");
+        let err = refused("sensitivity", "weight", serde_json::json!({"num": [0.0], "den": [1.0]}));
+        assert_eq!(err, DesignError::ZeroPolynomial { field: "specs.sensitivity.weight.num".into(), len: 1 });
+        let err = refused("sensitivity", "peak", serde_json::json!(2.0));
+        assert!(matches!(&err, DesignError::Format { field, .. } if field == "specs.sensitivity.peak"), "{err}");
+        let err = refused("sensitivity", "weight", serde_json::json!(2.0));
+        assert!(matches!(&err, DesignError::Format { field, .. } if field == "specs.sensitivity.weight"), "{err}");
     }
 
     #[test]

@@ -44,6 +44,11 @@ fn at(field: &str) -> String {
 const RICHER: &str = " (the specs are not the obstacle: `qft design` reports a spec as infeasible where no loop \
                       value meets all its bounds together at a design frequency)";
 
+/// Three decimals, or three significant digits below 0.01 (a miss of 2e-4 dB is not "0.000").
+fn three_digits(x: f64) -> String {
+    if x != 0.0 && x.abs() < 0.01 { format!("{x:.2e}") } else { format!("{x:.3}") }
+}
+
 /// The kinds of `bounds`, joined with "and".
 fn kinds(bounds: &[BoundKind]) -> String {
     bounds.iter().map(BoundKind::to_string).collect::<Vec<_>>().join(" and ")
@@ -93,8 +98,9 @@ pub enum QftDesignError {
     /// by `violation_db`. `out_of_time` when the `--budget` stopped it.
     #[error(
         "no design found: the closest candidate ({best}) misses the {bound} bound at {frequency:.4} rad/s \
-         by {violation_db:.3} dB; tried {} in {seconds:.1} s{}; give a larger --budget or a richer \
+         by {} dB; tried {} in {seconds:.1} s{}; give a larger --budget or a richer \
          structure{RICHER}",
+        three_digits(*.violation_db),
         .structures.join(", "),
         if *.out_of_time { ", stopped by the budget" } else { "" }
     )]
