@@ -35,7 +35,8 @@ Outputs of :func:`analyze` (per-frequency values are lists in the order of ``fre
 For each weighted spec present in the design's specs (``sensitivity``, ``input_disturbance``,
 ``control_effort``: ``{"weight": {"num", "den"}, "from", "to"}``), one more key of that name,
 checking X = 1/(1+L), G/(1+L) (N/V) or K/(1+L) (V/N) against |W(j w)| on its checked frequencies
-(the dense ones and the design ones with from <= w <= to, ascending, without duplicates):
+(the dense ones and the design ones with from <= w <= to, and from and to themselves, ascending,
+without duplicates):
 
     frequencies             the checked frequencies
     max                     max over plants of |X| at each
@@ -304,11 +305,13 @@ def _phase_deg(g):
 # --------------------------------------------------------------------------------------------
 # Analysis
 # --------------------------------------------------------------------------------------------
-def _weighted_result(spec: dict, w: np.ndarray, x_max: np.ndarray) -> dict:
+def _weighted_result(spec: dict, w: np.ndarray, x_max: np.ndarray, n_shared: int) -> dict:
     """The check of one weighted spec from max over plants of |X| (`x_max`) at the frequencies `w`
-    (any order, repeats allowed): restricted to from <= w <= to, sorted, duplicates dropped."""
+    (any order, repeats allowed; the first `n_shared` are every spec's, the rest range ends):
+    the shared ones in from <= w <= to and the spec's own ends, sorted, duplicates dropped."""
     lo, hi = float(spec["from"]), float(spec["to"])
-    keep = (w >= lo) & (w <= hi)
+    shared = np.arange(w.size) < n_shared
+    keep = (w >= lo) & (w <= hi) & (shared | (w == lo) | (w == hi))
     w_checked, first = np.unique(w[keep], return_index=True)
     x = x_max[keep][first]
     limit = np.abs(tf_resp(spec["weight"], w_checked))
@@ -351,9 +354,12 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
     bl_db = db(tf_resp(specs["lower"], wd))
     k_dense = tf_resp(K, w_dense)
     weighted = [key for key in WEIGHTED_SPECS if key in specs]
-    # max over plants of |S| and |G S| at w_all: the dense frequencies, then the design ones
-    w_all = np.concatenate([w_dense, wd])
-    k_all = np.concatenate([k_dense, k_d])
+    # max over plants of |S| and |G S| at w_all: the dense frequencies, the design ones, then the
+    # ends of each weighted spec's range (each spec checks its own ends only)
+    ends = np.array([float(specs[key][end]) for key in weighted for end in ("from", "to")])
+    w_all = np.concatenate([w_dense, wd, ends])
+    k_all = np.concatenate([k_dense, k_d, tf_resp(K, ends)])
+    n_shared = w_dense.size + wd.size
     s_max = np.zeros(w_all.size)
     gs_max = np.zeros(w_all.size)
 
@@ -388,7 +394,7 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
             worst_w = float(w_dense[i % dense])
         del L, mag
         if weighted:
-            g = np.concatenate([g_dense, g_d], axis=1)
+            g = np.concatenate([g_dense, g_d, plant_resp(p, ends)], axis=1)
             return_diff = np.abs(1.0 + g * k_all)  # |1 + L| = 1 / |S|
             s_max = np.maximum(s_max, 1.0 / return_diff.min(axis=0))
             gs_max = np.maximum(gs_max, (np.abs(g) / return_diff).max(axis=0))
@@ -414,7 +420,7 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
 
     # K does not depend on the plant: max over plants of |K S| is |K| max |S|.
     x_max = {"sensitivity": s_max, "input_disturbance": gs_max, "control_effort": np.abs(k_all) * s_max}
-    weighted_results = {key: _weighted_result(specs[key], w_all, x_max[key]) for key in weighted}
+    weighted_results = {key: _weighted_result(specs[key], w_all, x_max[key], n_shared) for key in weighted}
 
     return {
         "frequencies": wd.tolist(),

@@ -108,13 +108,18 @@ def assert_agrees(rust, ref, keys):
 
 def test_checked_frequencies_are_the_dense_and_design_ones_in_range():
     """The reference's checked frequencies are np.logspace(-2, 3, dense) with the design ones,
-    from..to inclusive, sorted without repeats (0.01 is both a dense and a design frequency)."""
-    d = with_specs(na.paper_design(), SHAPED)
+    from..to inclusive, and the range's own ends, sorted without repeats (0.01 is both a dense and
+    a design frequency)."""
+    specs = {**SHAPED, "sensitivity": constant(1.9, 0.02, 12.5)}
+    d = with_specs(na.paper_design(), specs)
     ref = na.analyze(vary=["ke"], design=d, dense=50)
     w_all = np.union1d(np.logspace(-2, 3, 50), na.DESIGN_FREQUENCIES)
-    for key, spec in SHAPED.items():
-        want = w_all[(w_all >= spec["from"]) & (w_all <= spec["to"])]
+    for key, spec in specs.items():
+        want = np.union1d(w_all[(w_all >= spec["from"]) & (w_all <= spec["to"])], [spec["from"], spec["to"]])
         assert ref[key]["frequencies"] == want.tolist(), key
+    # The sensitivity spec's ends are checked, and no other spec's.
+    assert ref["sensitivity"]["frequencies"][0] == 0.02 and ref["sensitivity"]["frequencies"][-1] == 12.5
+    assert 12.5 not in ref["control_effort"]["frequencies"]
     assert ref["control_effort"]["frequencies"][0] == 0.05
     assert ref["input_disturbance"]["frequencies"][-1] == 10.0
 

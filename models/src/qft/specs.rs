@@ -120,10 +120,11 @@ impl WeightedSpec {
         self.weight.freqresp(w).norm()
     }
 
-    /// The frequencies the spec is checked at: those of `dense` and of `design` in its range,
-    /// ascending, each once.
+    /// The frequencies the spec is checked at: those of `dense` and of `design` in its range, and
+    /// the range's ends (so that no range is checked nowhere), ascending, each once.
     pub fn frequencies(&self, dense: &[f64], design: &[f64]) -> Vec<f64> {
-        let mut w: Vec<f64> = dense.iter().chain(design).copied().filter(|&w| self.holds_at(w)).collect();
+        let ends = [self.from, self.to];
+        let mut w: Vec<f64> = dense.iter().chain(design).chain(&ends).copied().filter(|&w| self.holds_at(w)).collect();
         w.sort_by(f64::total_cmp);
         w.dedup();
         w
