@@ -362,7 +362,7 @@ fn spec_table(a: &Analysis) -> String {
             a.plants,
             w.from,
             w.to,
-            w.kind.bound_kind(),
+            escape(&w.kind.bound_kind().to_string()),
             w.worst,
             w.kind.unit(),
             w.frequency,
