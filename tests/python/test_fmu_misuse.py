@@ -140,14 +140,30 @@ def test_step_from_the_wrong_communication_point(loop, fmus, name):
 
 
 @pytest.mark.parametrize("plant", fs.PLANTS)
-@pytest.mark.parametrize("param,value", [("ma", 0.0), ("ma", -20.0), ("tau", -0.01), ("ke", 0.0)])
+@pytest.mark.parametrize("param,value", [("ma", 0.0), ("ke", 0.0)])
 def test_invalid_parameter_is_refused_at_exit_initialization(loop, fmus, plant, param, value):
+    """Zero is the declared minimum of every plant parameter (FMI's `min` is inclusive), so
+    fmi2SetReal takes it; a mass or stiffness must be above it, which the FMU checks with the
+    other parameters at the end of initialization."""
     s = loop.Slave(fmus[plant])
     s.fmu.setupExperiment(startTime=0.0)
     s.fmu.enterInitializationMode()
     s.set(**{param: value})  # accepted here: parameters are checked together at the end
     text = expect_error(loop, s, "exitInitializationMode", words=("fmi2ExitInitializationMode", param))
     assert f"`{param}`" in text or f" {param} " in text or f"{param} =" in text, f"the message must name `{param}`: {text}"
+    free(s)
+    still_works(loop, fmus[plant])
+
+
+@pytest.mark.parametrize("plant", fs.PLANTS)
+@pytest.mark.parametrize("param,value", [("ma", -20.0), ("tau", -0.01)])
+def test_a_parameter_below_its_declared_minimum_is_refused_when_set(loop, fmus, plant, param, value):
+    """A negative mass or time constant is below the `min = 0` the model description declares
+    (so a tool refuses it first); fmi2SetReal refuses it too, naming the variable."""
+    s = loop.Slave(fmus[plant])
+    s.fmu.setupExperiment(startTime=0.0)
+    s.fmu.enterInitializationMode()
+    expect_error(loop, s, "setReal", [s.vr[param]], [value], words=("fmi2SetReal", f"`{param}`", "minimum 0"))
     free(s)
     still_works(loop, fmus[plant])
 

@@ -84,14 +84,13 @@ def worst(a, b):
     return diff[k], k
 
 
-def test_archives_hold_the_ssd_and_the_four_fmus(ssps):
+def test_archives_hold_the_ssd_and_only_the_fmus_their_system_runs(ssps):
     for name, ssp in ssps.items():
         with zipfile.ZipFile(ssp) as z:
             names = z.namelist()
             assert names[0] == SSD, f"{ssp.name}: entries {names}"
-            assert sorted(names[1:]) == sorted(
-                f"resources/{m}.fmu" for m in fs.ALL_FMU_NAMES
-            ), names
+            runs = ["resources/ForceReference.fmu", "resources/QftController.fmu", PLANT_FMU[name]]
+            assert sorted(names[1:]) == sorted(runs), names
             assert not any(n.startswith("./") or n.startswith("/") for n in names)
             assert z.testzip() is None, f"{ssp.name} has a corrupt entry"
     out = next(iter(ssps.values())).parent

@@ -117,7 +117,11 @@ fn the_design_options_reach_the_design_and_the_plant_used_is_written() {
     assert_eq!(r["sensitivity"]["met"], true, "{}", r["sensitivity"]["worst"]);
     assert!(r["sensitivity"]["worst"].as_f64().unwrap() <= 1.9);
     let report = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert!(report.contains("<td>worst |S| over 59049 plants, 0.01..1000 rad/s (output sensitivity |1/(1+L)| &lt;= Ws)</td>"), "the report's spec table lacks |S|");
+    assert!(
+        report
+            .contains("<td>worst |S| over 59049 plants, 0.01..1000 rad/s (output sensitivity |1/(1+L)| &lt;= Ws)</td>"),
+        "the report's spec table lacks |S|"
+    );
     assert!(report.contains("worst |S| over 59049 plants against its weight"), "the report has no |S| plot");
     std::fs::remove_dir_all(&out).unwrap();
 }

@@ -32,6 +32,18 @@ fn close(w: &mut W, name: &str) {
     w.write_event(Event::End(BytesEnd::new(name))).expect("writing to memory");
 }
 
+/// Who made the FMUs, under which terms: the `modelDescription.xml` attributes a tool shows.
+const AUTHOR: &str = "hydraulic-qft developers";
+const COPYRIGHT: &str = "Copyright (c) 2026 hydraulic-qft developers";
+
+/// When the FMU was generated, ISO 8601 in UTC: `SOURCE_DATE_EPOCH` (seconds) where set, so that
+/// a reproducible build gives the same file, else now.
+fn generation_date_and_time() -> String {
+    let epoch = std::env::var("SOURCE_DATE_EPOCH").ok().and_then(|s| s.parse::<i64>().ok());
+    let when = epoch.and_then(|s| chrono::DateTime::from_timestamp(s, 0)).unwrap_or_else(chrono::Utc::now);
+    when.format("%Y-%m-%dT%H:%M:%SZ").to_string()
+}
+
 /// The XML text.
 pub fn model_description(info: &ModelInfo) -> String {
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
@@ -44,7 +56,12 @@ pub fn model_description(info: &ModelInfo) -> String {
             ("modelName", info.model_name.into()),
             ("guid", info.guid()),
             ("description", info.description.clone()),
+            ("author", AUTHOR.into()),
+            ("version", env!("CARGO_PKG_VERSION").into()),
+            ("copyright", COPYRIGHT.into()),
+            ("license", env!("CARGO_PKG_LICENSE").into()),
             ("generationTool", format!("hydraulic-qft {}", env!("CARGO_PKG_VERSION"))),
+            ("generationDateAndTime", generation_date_and_time()),
             ("variableNamingConvention", "structured".into()),
             ("numberOfEventIndicators", "0".into()),
         ],

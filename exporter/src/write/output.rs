@@ -10,9 +10,6 @@ pub enum WriteError {
     /// The output folder or a file in it cannot be written.
     #[error("cannot write {path}: {message}")]
     Io { path: String, message: String },
-    /// The FMU binaries are missing and cannot be built.
-    #[error("{0}")]
-    Binaries(String),
 }
 
 /// Maps an I/O error on `path` to [`WriteError::Io`], naming the path.

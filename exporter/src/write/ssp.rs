@@ -1,8 +1,8 @@
 //! The closed loop as SSP 1.0 systems, `ClosedLoop.ssp` (linear plant) and
 //! `ClosedLoopNonlinear.ssp` (nonlinear plant).
 //!
-//! Each is a zip holding `SystemStructure.ssd` and the FMUs of [`export_fmus`] under
-//! `resources/`. The system has three components, `reference` (ForceReference),
+//! Each is a zip holding `SystemStructure.ssd` and, under `resources/`, the FMUs of
+//! [`export_fmus`] its system runs. The system has three components, `reference` (ForceReference),
 //! `controller` (QftController) and `plant` (ActuatorLinear or ActuatorNonlinear), wired
 //! `reference.r -> controller.r`, `controller.u -> plant.V`, `plant.F -> controller.y`. Every
 //! input and output of an FMU is a connector with its unit; every parameter is bound to the
@@ -101,7 +101,14 @@ fn publish_systems(
     let plants = LoopPlant::ALL;
     for plant in plants {
         let ssd = system_structure(design, uncertainty, plant);
-        write_archive(&staged.path().join(plant.file_name()), &ssd, fmus)
+        // Only the FMUs the system runs: the other plant's stays out.
+        let used = components(design, uncertainty, plant).map(|c| format!("{}.fmu", c.info.model_identifier));
+        let own: Vec<PathBuf> = fmus
+            .iter()
+            .filter(|f| f.file_name().is_some_and(|n| used.iter().any(|u| n == u.as_str())))
+            .cloned()
+            .collect();
+        write_archive(&staged.path().join(plant.file_name()), &ssd, &own)
             .map_err(write_error(&out.join(plant.file_name())))?;
     }
     staged.publish(&plants.map(LoopPlant::file_name))?;
@@ -150,6 +157,15 @@ fn open(w: &mut W, name: &str, attrs: &[(&str, &str)]) {
 
 fn close(w: &mut W, name: &str) {
     w.write_event(Event::End(BytesEnd::new(name))).expect("writing to memory");
+}
+
+/// The three components of the system with `plant`.
+fn components(design: &Design, uncertainty: &UncertaintyBox, plant: LoopPlant) -> [Component; 3] {
+    [
+        Component { name: "reference", info: ForceReference::info(&()) },
+        Component { name: "controller", info: QftController::info(design) },
+        Component { name: "plant", info: plant.info(uncertainty) },
+    ]
 }
 
 /// One component of the system: its name in the SSD and the FMU it runs.
@@ -230,11 +246,7 @@ fn component(w: &mut W, c: &Component) {
 
 /// `SystemStructure.ssd` of the closed loop with `plant`.
 pub fn system_structure(design: &Design, uncertainty: &UncertaintyBox, plant: LoopPlant) -> String {
-    let components = [
-        Component { name: "reference", info: ForceReference::info(&()) },
-        Component { name: "controller", info: QftController::info(design) },
-        Component { name: "plant", info: plant.info(uncertainty) },
-    ];
+    let components = components(design, uncertainty, plant);
     let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
     w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None))).expect("writing to memory");
     let generator = format!("hydraulic-qft {}", env!("CARGO_PKG_VERSION"));

@@ -31,8 +31,13 @@ pub(super) fn check_norm_step(norm: f64, h: f64, what: &str) -> Result<(), Strin
 }
 
 /// The ten Table-1 parameters as fixed FMU parameters starting at `p`.
+/// Each with `min = 0`, so that a tool refuses a negative mass, area or stiffness before the FMU
+/// does (FMI's `min` is inclusive: the FMU itself also refuses a zero where physics does).
 pub(super) fn plant_parameters(p: &Plant) -> Vec<Variable> {
-    Param::ALL.iter().map(|&q| Variable::parameter(q.name(), Some(q.unit()), p.get(q), q.description())).collect()
+    Param::ALL
+        .iter()
+        .map(|&q| Variable::parameter(q.name(), Some(q.unit()), p.get(q), q.description()).with_min(0.0))
+        .collect()
 }
 
 /// The ten Table-1 parameters read back from `values[first..]`, each checked.

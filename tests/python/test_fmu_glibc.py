@@ -1,0 +1,31 @@
+"""The FMU binaries users get load on old Linux: no glibc symbol version above 2.17 (RHEL 7,
+Ubuntu 14.04 and later), read with binutils' `objdump -T` from each exported FMU.
+
+The suite's `qft` embeds the binaries of scripts/fmu-binaries (scripts/test sets
+QFT_FMU_BINARIES); a `qft` built without it embeds binaries for the build machine's glibc, and
+this test says so.
+"""
+
+import re
+import subprocess
+import zipfile
+
+import pytest
+
+import fmu_support as fs
+
+BASELINE = (2, 17)
+
+
+@pytest.mark.parametrize("name", fs.ALL_FMU_NAMES)
+def test_fmu_binary_needs_no_glibc_above_2_17(name, tmp_path_factory, tmp_path):
+    out = fs.export_once(tmp_path_factory, "fmu")
+    with zipfile.ZipFile(out / f"{name}.fmu") as z:
+        so = tmp_path / f"{name}.so"
+        so.write_bytes(z.read(f"binaries/linux64/{name}.so"))
+    symbols = subprocess.run(["objdump", "-T", str(so)], capture_output=True, text=True, check=True).stdout
+    versions = {tuple(map(int, v.split("."))) for v in re.findall(r"GLIBC_(\d+(?:\.\d+)+)", symbols)}
+    assert versions, f"{name}: objdump -T lists no glibc symbol version"
+    highest = max(versions)
+    fs.report(f"{name}.so highest glibc symbol version", ".".join(map(str, highest)))
+    assert highest <= BASELINE, f"{name}.so needs glibc {'.'.join(map(str, highest))} (built without scripts/fmu-binaries?)"
