@@ -29,6 +29,7 @@ pub enum Match {
 }
 
 /// One row of the registry: a model with its generic parts made plain.
+#[derive(Clone, Copy)]
 pub struct Entry {
     pub identifier: &'static str,
     pub binary: Binary,
@@ -67,27 +68,27 @@ impl Entry {
     }
 }
 
+/// The models of each binary. A factory walks only its own binary's list, so that each cdylib
+/// links only its own models (the plant binary no design reader, the controller binary no plant
+/// file reader): the shipped FMUs are half the size of one holding all four.
+const PLANT_FMUS: [Entry; 2] = [Entry::of::<ActuatorLinear>(), Entry::of::<ActuatorNonlinear>()];
+const CONTROLLER_FMUS: [Entry; 2] = [Entry::of::<QftController>(), Entry::of::<ForceReference>()];
+
 /// Every FMU the project ships, in the order `qft export fmu` writes them.
-pub const FMUS: [Entry; 4] = [
-    Entry::of::<ActuatorLinear>(),
-    Entry::of::<ActuatorNonlinear>(),
-    Entry::of::<QftController>(),
-    Entry::of::<ForceReference>(),
-];
+pub const FMUS: [Entry; 4] = [PLANT_FMUS[0], PLANT_FMUS[1], CONTROLLER_FMUS[0], CONTROLLER_FMUS[1]];
 
 /// The registry's entry for `identifier`.
 pub fn entry(identifier: &str) -> Option<&'static Entry> {
     FMUS.iter().find(|e| e.identifier == identifier)
 }
 
-/// The model of `binary` whose GUID is `guid`, built from the unpacked FMU's resources (each
+/// The model of `entries` (one binary's) whose GUID is `guid`, built from the unpacked FMU's resources (each
 /// resource file read once). A GUID that is no model's for these resources means the
 /// description and the binary come from different exports; a resource that cannot be read or
 /// parsed is reported as itself.
-fn instantiate(binary: Binary, guid: &str, resources: Option<&Path>) -> Result<Made, String> {
-    let entries: Vec<&Entry> = FMUS.iter().filter(|e| e.binary == binary).collect();
+fn instantiate(entries: &[Entry], guid: &str, resources: Option<&Path>) -> Result<Made, String> {
     let mut files: Vec<Option<&str>> = Vec::new();
-    for entry in &entries {
+    for entry in entries {
         if !files.contains(&entry.resource) {
             files.push(entry.resource);
         }
@@ -130,12 +131,12 @@ fn read_resource(resources: Option<&Path>, file: &str) -> Result<String, String>
 
 /// The factory of the `fmu-plant` binary (the `Factory` of `fmi2::abi`, which `export_fmi2!` takes).
 pub fn plant_factory(guid: &str, resources: Option<&Path>) -> Result<Made, String> {
-    instantiate(Binary::Plant, guid, resources)
+    instantiate(&PLANT_FMUS, guid, resources)
 }
 
 /// The factory of the `fmu-controller` binary.
 pub fn controller_factory(guid: &str, resources: Option<&Path>) -> Result<Made, String> {
-    instantiate(Binary::Controller, guid, resources)
+    instantiate(&CONTROLLER_FMUS, guid, resources)
 }
 
 #[cfg(test)]
@@ -156,6 +157,15 @@ mod tests {
             let info = (e.info)(&s);
             assert_eq!((info.model_identifier, info.model_name), (e.identifier, e.identifier));
             assert!(FMUS[..i].iter().all(|o| o.identifier != e.identifier), "{} twice", e.identifier);
+        }
+    }
+
+    #[test]
+    fn each_binary_list_holds_exactly_the_models_that_declare_that_binary() {
+        for (list, binary) in [(&PLANT_FMUS, Binary::Plant), (&CONTROLLER_FMUS, Binary::Controller)] {
+            let listed: Vec<&str> = list.iter().map(|e| e.identifier).collect();
+            let declared: Vec<&str> = FMUS.iter().filter(|e| e.binary == binary).map(|e| e.identifier).collect();
+            assert_eq!(listed, declared, "{binary:?}");
         }
     }
 
