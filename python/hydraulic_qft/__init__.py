@@ -6,10 +6,12 @@ program, so every result here equals the program's.
     d = h.design()                   # K and F for the paper's actuator, verified
     t, force = h.step()              # nominal closed-loop force for a 1000 N step
 
-`plant` is a plant TOML file (None: the paper's actuator, Table 1); `design` is "paper" or a design
-JSON file. Bad input raises ValueError naming the field.
+`plant` is a plant TOML file, a `Plant`, or None for the paper's actuator (Table 1); `design` is
+"paper", a design JSON file, a `Design` or the dict `design()` returns. Bad input raises
+ValueError naming the field.
 """
 
+import contextlib
 import json
 import os
 import tempfile
@@ -18,7 +20,94 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["analyze", "design", "step", "DesignError"]
+__all__ = ["analyze", "design", "step", "Plant", "Design", "DesignError"]
+
+
+class Plant:
+    """A plant file: the actuator's ten uncertain parameters, each a nominal value and a range in
+    SI units, read and checked by the same reader as `qft --plant`."""
+
+    def __init__(self, path=None):
+        """The plant file at `path`, or the paper's actuator for None."""
+        self.path = None if path is None else os.fspath(path)
+        self._toml, ranges = _core.plant(self.path)
+        #: {name: {"nominal", "min", "max", "unit"}}
+        self.parameters = json.loads(ranges)
+
+    @classmethod
+    def paper(cls):
+        return cls(None)
+
+    def to_toml(self):
+        """The plant file's text, as `qft` writes it."""
+        return self._toml
+
+    def write(self, path):
+        with open(path, "w") as f:
+            f.write(self._toml)
+
+    def template(self, frequency, points=3):
+        """The plant template at `frequency` rad/s over the grid of `points` per parameter (all
+        ten varied): (phase deg, gain dB) numpy arrays, one point per plant."""
+        phase, gain = _core.template(self.path, float(frequency), int(points))
+        return np.asarray(phase), np.asarray(gain)
+
+
+class Design:
+    """A design: controller K(s), prefilter F(s) (descending powers of s) and the specs they were
+    made for, read and checked by the same reader as `qft --design`."""
+
+    def __init__(self, source="paper"):
+        """`source`: "paper", a design JSON file, or the dict of a design (as `design()` returns)."""
+        if isinstance(source, dict):
+            with _design_file(source) as path:
+                text = _core.design_json(path)
+        else:
+            text = _core.design_json(os.fspath(source))
+        self.data = json.loads(text)
+
+    @classmethod
+    def paper(cls):
+        return cls("paper")
+
+    @property
+    def controller(self):
+        """K as (num, den), ready for `control.tf(*d.controller)`."""
+        k = self.data["controller"]
+        return k["num"], k["den"]
+
+    @property
+    def prefilter(self):
+        """F as (num, den)."""
+        f = self.data["prefilter"]
+        return f["num"], f["den"]
+
+    @property
+    def specs(self):
+        return self.data["specs"]
+
+    def to_json(self):
+        return json.dumps(self.data, indent=2)
+
+    def write(self, path):
+        with open(path, "w") as f:
+            f.write(self.to_json())
+
+
+@contextlib.contextmanager
+def _design_file(design):
+    """A path for `design`: itself for a path or "paper", else a temporary design JSON file."""
+    if isinstance(design, Design):
+        design = design.data
+    if not isinstance(design, dict):
+        yield os.fspath(design)
+        return
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+        json.dump({k: design[k] for k in ("controller", "prefilter", "specs")}, f)
+    try:
+        yield f.name
+    finally:
+        os.unlink(f.name)
 
 
 class DesignError(ValueError):
@@ -27,6 +116,8 @@ class DesignError(ValueError):
 
 
 def _path(p):
+    if isinstance(p, Plant):
+        return p.path
     return None if p is None else os.fspath(p)
 
 
@@ -37,7 +128,8 @@ def analyze(plant=None, design="paper", vary=None, points=3, dense=2000):
     weighted spec). `vary` lists the parameters varied (default all ten), `points` per parameter."""
     if vary is not None and not isinstance(vary, str):
         vary = ",".join(vary)
-    return json.loads(_core.analyze(_path(plant), os.fspath(design), vary, int(points), int(dense)))
+    with _design_file(design) as path:
+        return json.loads(_core.analyze(_path(plant), path, vary, int(points), int(dense)))
 
 
 def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0):
@@ -46,7 +138,8 @@ def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0)
     "paper" or a design JSON file whose specs are used; `m` and `ms` replace M and add a
     sensitivity peak. Raises DesignError when no design meets the specs."""
     try:
-        text, outcome = _core.design(_path(plant), os.fspath(specs), m, ms, structure, int(seed))
+        with _design_file(specs) as path:
+            text, outcome = _core.design(_path(plant), path, m, ms, structure, int(seed))
     except ValueError as e:
         if "no design" in str(e) or "no controller" in str(e) or "no loop value" in str(e):
             raise DesignError(str(e)) from None
@@ -56,14 +149,7 @@ def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0)
 
 def step(design="paper", plant=None, amplitude=1000.0, t_end=3.0, dt=1e-3):
     """The nominal closed-loop force F T of `design` for a reference step of `amplitude` N, as
-    `qft step --json`: (time s, force N) numpy arrays. `design` may also be a dict from
-    `design()`."""
-    if isinstance(design, dict):
-        with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
-            json.dump({k: design[k] for k in ("controller", "prefilter", "specs")}, f)
-        try:
-            return step(f.name, plant, amplitude, t_end, dt)
-        finally:
-            os.unlink(f.name)
-    t, force = _core.step(os.fspath(design), _path(plant), float(amplitude), float(t_end), float(dt))
+    `qft step --json`: (time s, force N) numpy arrays."""
+    with _design_file(design) as path:
+        t, force = _core.step(path, _path(plant), float(amplitude), float(t_end), float(dt))
     return np.asarray(t), np.asarray(force)

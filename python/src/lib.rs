@@ -122,8 +122,48 @@ fn step(design: &str, plant: Option<&str>, amplitude: f64, t_end: f64, dt: f64) 
     Ok((time, y.iter().map(|v| v * amplitude).collect()))
 }
 
+/// The plant file `plant` (None: the paper's) checked and written back in the format `qft`
+/// writes, with its ranges as JSON (`{name: {nominal, min, max, unit}}`).
+#[pyfunction]
+#[pyo3(signature = (plant))]
+fn plant(plant: Option<&str>) -> PyResult<(String, String)> {
+    let u = uncertainty(plant)?;
+    let ranges: serde_json::Map<String, serde_json::Value> = Param::ALL
+        .iter()
+        .map(|&p| {
+            let r = u.range(p);
+            let entry = serde_json::json!({"nominal": r.nominal, "min": r.min, "max": r.max, "unit": p.unit()});
+            (p.name().to_string(), entry)
+        })
+        .collect();
+    Ok((u.to_toml(), serde_json::Value::Object(ranges).to_string()))
+}
+
+/// The design `design` ("paper" or a design JSON file) as the design JSON text.
+#[pyfunction]
+fn design_json(design: &str) -> PyResult<String> {
+    Ok(design_of(design)?.to_json())
+}
+
+/// The plant template at `w` rad/s over the grid of `points` per parameter (all ten varied):
+/// (phase deg, gain dB) of every plant, the phases unwrapped about the nominal plant's.
+#[pyfunction]
+#[pyo3(signature = (plant, w, points))]
+fn template(plant: Option<&str>, w: f64, points: usize) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    if !(w.is_finite() && w > 0.0) {
+        return Err(value_error(format!("frequency = {w}: give a finite frequency in rad/s greater than 0")));
+    }
+    let u = uncertainty(plant)?;
+    let plants = grid(&u, &Param::ALL, points).map_err(value_error)?;
+    let t = models::qft::templates::Template::new(&plants, &u.nominal(), w);
+    Ok(t.points.iter().copied().unzip())
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(plant, m)?)?;
+    m.add_function(wrap_pyfunction!(design_json, m)?)?;
+    m.add_function(wrap_pyfunction!(template, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(step, m)?)?;

@@ -65,3 +65,24 @@ def test_bad_input_is_a_value_error_naming_the_field(tmp_path):
         h.analyze(plant=bad)
     with pytest.raises(h.DesignError, match="no controller of any structure"):
         h.design(ms=0.5, m=0.4)
+
+
+def test_plant_reads_the_file_as_qft_does_and_gives_its_template():
+    p = h.Plant(PLANT)
+    assert p.parameters["C"]["unit"] == "m^3/Pa"
+    assert h.Plant.paper().parameters["ke"] == {"nominal": 75000.0, "min": 50000.0, "max": 100000.0, "unit": "N/m"}
+    phase, gain = h.Plant.paper().template(5.0)
+    assert phase.shape == gain.shape == (3**10,)
+    # The numpy reference's template at 5 rad/s over the same grid: the same extremes.
+    ref = fs.require("numpy_analysis").analyze(dense=2)["template"]
+    assert np.isclose(gain.min(), ref["gain_db_min"]) and np.isclose(gain.max(), ref["gain_db_max"]), ref
+    assert h.analyze(plant=p) == h.analyze(plant=PLANT)
+
+
+def test_design_controller_is_ready_for_python_control_and_a_design_dict_is_accepted():
+    d = h.Design.paper()
+    num, den = d.controller
+    assert den[-1] == 0.0 and len(num) == 4 and len(den) == 4  # integral action, order 3
+    assert h.Design(d.data).data == d.data
+    t, force = h.step(d)
+    assert np.array_equal(force, h.step("paper")[1])
