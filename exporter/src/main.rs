@@ -3,7 +3,6 @@
 //! Every file or flag error ends with exit status 2 and one message naming the field.
 
 mod cmd;
-mod write;
 
 use std::process::ExitCode;
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["analyze", "design", "step", "Plant", "Design", "DesignError"]
+__all__ = ["analyze", "design", "step", "export", "Plant", "Design", "DesignError"]
 
 
 class Plant:
@@ -153,3 +153,13 @@ def step(design="paper", plant=None, amplitude=1000.0, t_end=3.0, dt=1e-3):
     with _design_file(design) as path:
         t, force = _core.step(path, _path(plant), float(amplitude), float(t_end), float(dt))
     return np.asarray(t), np.asarray(force)
+
+
+def export(out, design="paper", plant=None, what=("fmu", "ssp", "modelica", "report")):
+    """Writes `what` of `design` on `plant` into the folder `out`, as `qft export` does: the FMUs
+    (their binaries embedded in this package), the SSP closed loops, the Modelica package, the
+    report. Returns the paths written."""
+    if isinstance(what, str):
+        what = (what,)
+    with _design_file(design) as path:
+        return _core.export(os.fspath(out), path, _path(plant), list(what))

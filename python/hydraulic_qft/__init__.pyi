@@ -56,3 +56,9 @@ def step(
     t_end: float = 3.0,
     dt: float = 1e-3,
 ) -> tuple[np.ndarray, np.ndarray]: ...
+def export(
+    out: _Path,
+    design: _DesignArg = "paper",
+    plant: _PlantArg = None,
+    what: Union[str, Iterable[str]] = ("fmu", "ssp", "modelica", "report"),
+) -> list[str]: ...

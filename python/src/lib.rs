@@ -159,8 +159,38 @@ fn template(plant: Option<&str>, w: f64, points: usize) -> PyResult<(Vec<f64>, V
     Ok(t.points.iter().copied().unzip())
 }
 
+/// What `export` can write, in the order it writes them.
+const EXPORTS: [&str; 4] = ["fmu", "ssp", "modelica", "report"];
+
+/// `qft export` of each of `what` for `design` on `plant` into the folder `out`: the paths
+/// written. Every name is checked before anything is written.
+#[pyfunction]
+#[pyo3(signature = (out, design, plant, what))]
+fn export(out: &str, design: &str, plant: Option<&str>, what: Vec<String>) -> PyResult<Vec<String>> {
+    if let Some(bad) = what.iter().find(|w| !EXPORTS.contains(&w.as_str())) {
+        return Err(value_error(format!("what = {bad:?}: give any of {}", EXPORTS.join(", "))));
+    }
+    let (d, u, out) = (design_of(design)?, uncertainty(plant)?, std::path::Path::new(out));
+    let mut written = Vec::new();
+    for w in EXPORTS.iter().filter(|e| what.iter().any(|w| w == *e)) {
+        let paths = match *w {
+            "fmu" => exporter::write::fmu::export_fmus(&d, &u, out),
+            "ssp" => exporter::write::ssp::export_ssp(&d, &u, out),
+            "modelica" => exporter::write::modelica::export_modelica(&d, &u, out).map(|p| vec![p]),
+            _ => {
+                let reproduction = exporter::reproduction::reproduction_json();
+                exporter::write::report::write_report(&d, &u, None, None, &reproduction, out).map(|p| vec![p])
+            }
+        }
+        .map_err(value_error)?;
+        written.extend(paths.iter().map(|p| p.display().to_string()));
+    }
+    Ok(written)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(export, m)?)?;
     m.add_function(wrap_pyfunction!(plant, m)?)?;
     m.add_function(wrap_pyfunction!(design_json, m)?)?;
     m.add_function(wrap_pyfunction!(template, m)?)?;

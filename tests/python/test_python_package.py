@@ -86,3 +86,16 @@ def test_design_controller_is_ready_for_python_control_and_a_design_dict_is_acce
     assert h.Design(d.data).data == d.data
     t, force = h.step(d)
     assert np.array_equal(force, h.step("paper")[1])
+
+
+def test_export_writes_fmus_that_fmpy_validates(tmp_path):
+    paths = h.export(tmp_path, what=("fmu", "ssp"))
+    names = sorted(p.rsplit("/", 1)[-1] for p in paths)
+    assert names == sorted([f"{n}.fmu" for n in fs.ALL_FMU_NAMES] + ["ClosedLoop.ssp", "ClosedLoopNonlinear.ssp"])
+    validation = fs.require("fmpy.validation")
+    for p in paths:
+        if p.endswith(".fmu"):
+            assert validation.validate_fmu(p) == [], p
+    with pytest.raises(ValueError, match="what"):
+        h.export(tmp_path / "none", what=("fmu", "pdf"))
+    assert not (tmp_path / "none").exists()

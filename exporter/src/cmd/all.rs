@@ -13,13 +13,13 @@ use models::qft::design::Design;
 
 use super::CommandError;
 use super::design::{DesignArgs, Prepared};
-use super::paper::reproduction_json;
-use crate::write::fmu::export_fmus;
-use crate::write::index::index_md;
-use crate::write::modelica::export_modelica;
-use crate::write::output::{Staged, WriteError, write_error};
-use crate::write::report::write_report;
-use crate::write::ssp::write_ssps;
+use exporter::reproduction::reproduction_json;
+use exporter::write::fmu::export_fmus;
+use exporter::write::index::index_md;
+use exporter::write::modelica::export_modelica;
+use exporter::write::output::{Staged, WriteError, write_error};
+use exporter::write::report::write_report;
+use exporter::write::ssp::write_ssps;
 use models::fmu::FMUS;
 
 #[derive(clap::Args, Debug)]
@@ -117,7 +117,7 @@ const PLANT: &str = "plant.toml";
 /// `index.md` (a run without a design writes only the plant and the report: the rest goes).
 fn outputs() -> Vec<String> {
     let fmus = FMUS.iter().map(|e| format!("{}.fmu", e.identifier));
-    let ssps = crate::write::ssp::LoopPlant::ALL.map(|p| p.file_name().to_string());
-    let rest = [crate::write::modelica::PACKAGE, "report.html", "index.md"].map(String::from);
+    let ssps = exporter::write::ssp::LoopPlant::ALL.map(|p| p.file_name().to_string());
+    let rest = [exporter::write::modelica::PACKAGE, "report.html", "index.md"].map(String::from);
     [PLANT, "design.json"].map(String::from).into_iter().chain(fmus).chain(ssps).chain(rest).collect()
 }

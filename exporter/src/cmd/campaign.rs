@@ -42,10 +42,10 @@ use rayon::prelude::*;
 
 use super::CommandError;
 use super::inputs::{InputError, StepArgs, design, thread_pool, uncertainty};
-use crate::write::campaign::{Kind, Outcome, Sample, Settings, campaign_html, summary, write_csv};
-use crate::write::fmu::export_fmus;
-use crate::write::output::{WriteError, write_atomic, write_error};
 use exporter::host::{Fmu, HostError, Vr, unpack};
+use exporter::write::campaign::{Kind, Outcome, Sample, Settings, campaign_html, summary, write_csv};
+use exporter::write::fmu::export_fmus;
+use exporter::write::output::{WriteError, write_atomic, write_error};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

@@ -19,7 +19,7 @@ use models::qft::structures::LIBRARY;
 
 use super::CommandError;
 use super::inputs::{InputError, PlantArgs, design, thread_pool};
-use crate::write::output::write_atomic;
+use exporter::write::output::write_atomic;
 
 /// `--structure`: `auto` or a structure of the library, by name.
 #[derive(Debug, Clone, Copy)]

@@ -6,12 +6,12 @@ use std::process::ExitCode;
 
 use super::CommandError;
 use super::inputs::ExportArgs;
-use super::paper::reproduction_json;
-use crate::write::fmu::export_fmus;
-use crate::write::modelica::export_modelica;
-use crate::write::output::write_error;
-use crate::write::report::write_report;
-use crate::write::ssp::export_ssp;
+use exporter::reproduction::reproduction_json;
+use exporter::write::fmu::export_fmus;
+use exporter::write::modelica::export_modelica;
+use exporter::write::output::write_error;
+use exporter::write::report::write_report;
+use exporter::write::ssp::export_ssp;
 
 /// `qft export fmu`: every FMU of the registry.
 pub fn run_fmu(args: &ExportArgs) -> Result<ExitCode, CommandError> {

@@ -1,6 +1,6 @@
 //! The subcommands of `qft`, one file each: its argument struct (clap) and its `run`, which reads
 //! the inputs ([`inputs`]), computes with `models` and hands the results to the writers
-//! ([`crate::write`]). A command may use `models`, the writers and the other commands' public
+//! ([`exporter::write`]). A command may use `models`, the writers and the other commands' public
 //! parts; the writers use nothing of this folder.
 
 pub mod all;
@@ -15,8 +15,8 @@ pub mod step;
 
 use inputs::InputError;
 
-use crate::write::output::WriteError;
 use exporter::host::HostError;
+use exporter::write::output::WriteError;
 
 /// A failure of a command: an input it cannot use, a file it cannot write, or (`qft campaign`)
 /// exported FMUs it cannot load.

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use models::plant::UncertaintyBox;
 
 use super::CommandError;
-use crate::write::output::write_atomic;
+use exporter::write::output::write_atomic;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {

@@ -1,6 +1,6 @@
 //! The files `qft` writes, each from data already computed (a design, a plant, a campaign's
 //! outcomes): the FMUs, the SSP systems, the Modelica package, `report.html`, `index.md` and the
-//! campaign's files. Writers use `models` and each other, never the command line ([`crate::cmd`]). What they all
+//! campaign's files. Writers use `models` and each other, never the command line (`cmd/` of the `qft` program). What they all
 //! share is in [`output`]: the error, the atomic write of a file and the staged folder several
 //! outputs are published from together.
 
