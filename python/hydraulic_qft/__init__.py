@@ -147,13 +147,14 @@ def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0)
     return {**json.loads(text), "outcome": json.loads(outcome)}
 
 
-def step(design="paper", plant=None, amplitude=1000.0, t_end=3.0, dt=1e-3):
+def step(design="paper", plant=None, amplitude=1000.0, t_end=3.0, dt=1e-3, nonlinear=False):
     """The nominal closed-loop force F T of `design` for a reference step of `amplitude` N, as
-    `qft step --json`: (time s, force N) numpy arrays."""
+    `qft step --json`: (time s, force N) numpy arrays. With `nonlinear`, the loop around the
+    nonlinear actuator at the communication step `dt` (controller limits +-10 V), its force as
+    the deviation from the operating point, as `qft step --nonlinear`."""
     with _design_file(design) as path:
-        t, force = _core.step(path, _path(plant), float(amplitude), float(t_end), float(dt))
+        t, force = _core.step(path, _path(plant), float(amplitude), float(t_end), float(dt), bool(nonlinear))
     return np.asarray(t), np.asarray(force)
-
 
 def export(out, design="paper", plant=None, what=("fmu", "ssp", "modelica", "report")):
     """Writes `what` of `design` on `plant` into the folder `out`, as `qft export` does: the FMUs

@@ -55,6 +55,7 @@ def step(
     amplitude: float = 1000.0,
     t_end: float = 3.0,
     dt: float = 1e-3,
+    nonlinear: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]: ...
 def export(
     out: _Path,

@@ -7,7 +7,6 @@
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use models::lti::tf::Tf;
 use models::plant::{Param, UncertaintyBox, grid};
 use models::qft::analysis::{analyze as analyze_design, dense_grid};
 use models::qft::design::Design;
@@ -101,11 +100,19 @@ fn design(
     Ok((o.design.to_json(), outcome.to_string()))
 }
 
-/// `qft step --json` (linear): time and force of the nominal closed loop `F T` for a reference
-/// step of `amplitude` N.
+/// `qft step --json [--nonlinear]`: time and force of the nominal closed loop `F T` (or the
+/// force deviation of the loop around the nonlinear actuator) for a reference step of
+/// `amplitude` N.
 #[pyfunction]
-#[pyo3(signature = (design, plant, amplitude, t_end, dt))]
-fn step(design: &str, plant: Option<&str>, amplitude: f64, t_end: f64, dt: f64) -> PyResult<(Vec<f64>, Vec<f64>)> {
+#[pyo3(signature = (design, plant, amplitude, t_end, dt, nonlinear))]
+fn step(
+    design: &str,
+    plant: Option<&str>,
+    amplitude: f64,
+    t_end: f64,
+    dt: f64,
+    nonlinear: bool,
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
     if !amplitude.is_finite() {
         return Err(value_error(format!("amplitude = {amplitude}: give a finite force in N")));
     }
@@ -114,12 +121,17 @@ fn step(design: &str, plant: Option<&str>, amplitude: f64, t_end: f64, dt: f64) 
             return Err(value_error(format!("{name} = {v}: give a finite time in s greater than 0")));
         }
     }
+    if t_end / dt > 1e7 {
+        return Err(value_error(format!("t_end / dt = {}: give at most 1e7 samples", t_end / dt)));
+    }
     let d = design_of(design)?;
-    let g = uncertainty(plant)?.nominal().tf();
-    let t = g.series(&d.controller).feedback(&Tf::gain(1.0));
-    let ft = d.prefilter.series(&t).to_ss().map_err(value_error)?;
-    let (time, y) = ft.step(t_end, dt).map_err(value_error)?;
-    Ok((time, y.iter().map(|v| v * amplitude).collect()))
+    let p = uncertainty(plant)?.nominal();
+    let run = if nonlinear {
+        exporter::step::nonlinear(&d, &p, amplitude, (t_end / dt).round() as usize, dt)
+    } else {
+        exporter::step::linear(&d, &p, amplitude, t_end, dt)
+    };
+    run.map_err(value_error)
 }
 
 /// The plant file `plant` (None: the paper's) checked and written back in the format `qft`

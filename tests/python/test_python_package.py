@@ -46,9 +46,10 @@ def test_design_equals_qft_design_bit_for_bit(tmp_path):
     assert ours["outcome"]["cost"] == summary["cost"]
 
 
-def test_step_equals_qft_step():
-    t, force = h.step()
-    theirs = qft_json("step", "--json")
+@pytest.mark.parametrize("nonlinear", [False, True], ids=["linear", "nonlinear"])
+def test_step_equals_qft_step(nonlinear):
+    t, force = h.step(nonlinear=nonlinear)
+    theirs = qft_json("step", "--json", *(["--nonlinear"] if nonlinear else []))
     assert np.array_equal(t, theirs["t"]) and np.array_equal(force, theirs["F"])
 
 
