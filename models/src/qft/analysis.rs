@@ -65,7 +65,7 @@ pub struct Analysis {
 }
 
 /// How the plant set does against one weighted spec, on its frequencies
-/// ([`WeightedSpec::frequencies`]: the dense ones and the design ones in its range).
+/// ([`WeightedSpec::frequencies`]: the dense ones and the design ones in its range, and its ends).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WeightedResult {
     #[serde(skip)]
