@@ -1239,8 +1239,9 @@ fn bad_option() -> impl Strategy<Value = (&'static str, Options)> {
             .prop_map(move |prefilter_order| ("prefilter_order", Options { prefilter_order, ..base() })),
         (0usize..2).prop_map(move |dense| ("dense", Options { dense, ..base() })),
         real(&[0.0, 1.0, -0.5, 2.0, f64::NAN]).prop_map(move |reserve| ("reserve", Options { reserve, ..base() })),
+        (0usize..2000).prop_map(move |budget| ("budget", Options { budget, ..base() })),
         real(&[0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY])
-            .prop_map(move |budget| ("budget", Options { budget, ..base() })),
+            .prop_map(move |time_limit| ("time_limit", Options { time_limit, ..base() })),
     ]
 }
 

@@ -146,16 +146,17 @@ def analyze(plant=None, design="paper", vary=None, points=3, dense=2000):
         return json.loads(_core.analyze(_path(plant), path, vary, int(points), int(dense)))
 
 
-def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0, budget=60.0):
+def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0, budget=300000, time_limit=600.0):
     """Designs K and F (`qft design`): the design JSON's content (`controller`, `prefilter`,
     `specs`) with the engine's `outcome` (the summary of `qft design --json`: structure, order,
     factors, gain, cost, analysis). `specs` is "paper" or a design JSON file whose specs are used;
-    `m` and `ms` replace M and add a sensitivity peak; the search takes at most `budget` s. The
-    same `seed` gives the same design, bit for bit. Raises DesignError when no design meets the
+    `m` and `ms` replace M and add a sensitivity peak; the search scores at most `budget` shapes
+    (work, the same on every machine) and stops after `time_limit` s at most. The same `seed`
+    gives the same design, bit for bit. Raises DesignError when no design meets the
     specs."""
     try:
         with _design_file(specs) as path:
-            text, outcome = _core.design(_path(plant), path, m, ms, structure, int(seed), float(budget))
+            text, outcome = _core.design(_path(plant), path, m, ms, structure, int(seed), int(budget), float(time_limit))
     except _core.DesignFailed as e:
         message, account = e.args
         raise DesignError(message, json.loads(account)) from None

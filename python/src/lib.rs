@@ -93,7 +93,7 @@ fn analyze(
 /// `qft design --json`: the design JSON text and the summary of how it was made, or a
 /// `DesignFailed` saying why no design meets the specs.
 #[pyfunction]
-#[pyo3(signature = (plant, specs, m, ms, structure, seed, budget))]
+#[pyo3(signature = (plant, specs, m, ms, structure, seed, budget, time_limit))]
 #[allow(clippy::too_many_arguments)] // one per keyword of `design()`
 fn design(
     py: Python<'_>,
@@ -103,7 +103,8 @@ fn design(
     ms: Option<f64>,
     structure: &str,
     seed: u64,
-    budget: f64,
+    budget: i64,
+    time_limit: f64,
 ) -> PyResult<(String, String)> {
     let structure = StructureArg::named(structure).ok_or_else(|| {
         value_error(format!("structure = {structure:?}: give one of {}", StructureArg::names().join(", ")))
@@ -116,6 +117,7 @@ fn design(
         ms,
         structure,
         budget,
+        time_limit,
         seed,
         threads: None,
         order: 3,

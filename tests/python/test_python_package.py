@@ -96,7 +96,7 @@ BAD_INPUT = [
     ("design", dict(m=-1.0), ["design", "--m=-1"], "m = -1"),
     ("design", dict(ms=0.0), ["design", "--ms", "0"], "ms = 0"),
     ("design", dict(budget=0.0), ["design", "--budget", "0"], "budget"),
-    ("design", dict(budget=float("nan")), ["design", "--budget", "NaN"], "budget"),
+    ("design", dict(time_limit=float("nan")), ["design", "--time-limit", "NaN"], "time_limit"),
     ("design", dict(plant="{missing.toml}"), ["design", "--plant", "{missing.toml}"], "/nonexistent/plant.toml"),
     ("design", dict(plant="{minmax.toml}"), ["design", "--plant", "{minmax.toml}"], "`ke`"),
     ("design", dict(specs="{improper.json}"), ["design", "--specs", "{improper.json}"], "improper"),

@@ -100,17 +100,27 @@ fn check_structure(summary: &serde_json::Value, design: &Design, flags: &[&str])
     // The order is the controller's number of poles.
     assert_eq!(summary["order"], design.controller.den.degree(), "{summary}");
     assert_eq!(summary["order"], structure.order(), "{summary}");
-    // `auto` tries the library simplest first: what was tried without a design is the library
-    // before the structure of the design; a structure given by name is the only one tried.
-    let tried: Vec<&str> = summary["tried"].as_array().unwrap().iter().map(|t| t.as_str().unwrap()).collect();
+    // `auto` tries the library simplest first: every structure before the design's is tried
+    // (without a design, or a dearer one), the design's own among them, and the design is the
+    // cheapest verified one of the list; a structure given by name is the only one tried.
+    let tried = summary["tried"].as_array().unwrap();
+    let names: Vec<&str> = tried.iter().map(|t| t["structure"].as_str().unwrap()).collect();
     let position = LIBRARY.iter().position(|s| s.name == name).unwrap();
     match flags.iter().position(|&f| f == "--structure").map(|i| flags[i + 1]) {
         None | Some("auto") => {
-            assert_eq!(tried, LIBRARY[..position].iter().map(|s| s.name).collect::<Vec<_>>(), "{summary}")
+            assert_eq!(names[..=position], LIBRARY[..=position].iter().map(|s| s.name).collect::<Vec<_>>(), "{summary}")
         }
         Some(given) => {
             assert_eq!(name, given, "{summary}");
-            assert!(tried.is_empty(), "{summary}");
+            assert_eq!(names, [given], "{summary}");
+        }
+    }
+    let cost = summary["cost"].as_f64().unwrap();
+    for t in tried {
+        assert!(t["searches"].as_u64().unwrap() >= 1, "{t}");
+        match t["cost"].as_f64() {
+            Some(c) => assert!(c >= cost, "{} costs {c}, less than the design's {cost}: {summary}", t["structure"]),
+            None => assert!(t["structure"] != name, "{summary}"),
         }
     }
     // One entry per factor of the structure, with its variables by name, each a positive
@@ -299,13 +309,15 @@ fn unknown_structure(name: &str, out: &Path) {
     refused_with(&["design", "--structure", name, "--out", out.to_str().unwrap()], 2, &needles, out);
 }
 
+/// Where the whole budget was spent: a larger one, or a richer structure.
+const SPENT: &str = "the whole budget was spent: give a larger --budget or a richer structure";
+
 /// The message of a search that found no design with the structures `tried` (in order): the
-/// closest candidate (one of them), what it misses where, the structures tried, and the advice
-/// of a larger budget or a richer structure, never a looser spec.
-fn no_design_found(args: &[&str], tried: &[&str], out: &Path) {
+/// closest candidate (one of them), what it misses where, the structures tried, and the
+/// `advice` (a larger budget only where the budget ran out), never a looser spec.
+fn no_design_found(args: &[&str], tried: &[&str], advice: &str, out: &Path) {
     let list = format!("; tried {} in ", tried.join(", "));
-    let needles =
-        [" misses the ", " bound at ", " rad/s by ", list.as_str(), "give a larger --budget or a richer structure"];
+    let needles = [" misses the ", " bound at ", " rad/s by ", list.as_str(), advice];
     let stderr = refused(args, 1, &needles, out);
     let prefix = "qft: design failed: no design found: the closest candidate (";
     assert!(stderr.starts_with(prefix), "{stderr}");
@@ -323,7 +335,7 @@ fn infeasible_specs_and_failed_searches_exit_1_naming_the_frequency_and_the_boun
     // M = 1.01: every loop value far enough from -1 (the M-circle reaches |L| = 101) meets the
     // bounds at each design frequency, as for M = 1.0, so the specs are not shown infeasible;
     // no structure of the library is found to meet them, and the message says so.
-    no_design_found(&["design", "--m", "1.01", "--out", o], &every, &out);
+    no_design_found(&["design", "--m", "1.01", "--budget", "20000", "--out", o], &every, SPENT, &out);
     // M = 0.9: |T| <= 0.9 needs a loop gain below about 19 dB, the tracking spread at 0.01 rad/s
     // far more; no controller of any structure meets both, and the message says so.
     refused(
@@ -346,12 +358,14 @@ fn infeasible_specs_and_failed_searches_exit_1_naming_the_frequency_and_the_boun
     );
     assert!(!stderr.contains("the specs are not the obstacle"), "specs no controller can meet: {stderr}");
     // The integrator alone cannot keep |T| <= 1.4 for the paper's actuator.
-    no_design_found(&["design", "--structure", "integrator", "--out", o], &["integrator"], &out);
+    // Its search has no variable to restart from: the budget does not stop it.
+    let converged = "every search converged before the budget ran out: give a richer structure";
+    no_design_found(&["design", "--structure", "integrator", "--out", o], &["integrator"], converged, &out);
     // A valve gain known only within two decades either side (ksp 1.2e-5..0.12 m/V): no
     // structure of the library serves it; every one is tried, simplest first.
     let plant = dir.join("valve.toml");
     std::fs::write(&plant, plant_with("ksp", 0.0012, 1.2e-5, 0.12)).unwrap();
-    no_design_found(&["design", "--plant", plant.to_str().unwrap(), "--out", o], &every, &out);
+    no_design_found(&["design", "--plant", plant.to_str().unwrap(), "--budget", "20000", "--out", o], &every, SPENT, &out);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -366,9 +380,17 @@ fn bad_flags_and_files_exit_2() {
     unknown_structure("lqr", &out);
     unknown_structure("pid", &out);
     unknown_structure("nope", &out);
-    for budget in [&["--budget", "0"][..], &["--budget=-1"], &["--budget", "inf"], &["--budget", "NaN"]] {
+    for budget in [&["--budget", "0"][..], &["--budget=-1"], &["--budget", "1999"]] {
         let args: Vec<&str> = ["design"].iter().chain(budget).chain(&["--out", o]).copied().collect();
-        refused(&args, 2, &["--budget", "greater than 0"], &out);
+        refused(&args, 2, &["--budget", "at least 2000 score evaluations"], &out);
+    }
+    // The budget counts evaluations: a number of seconds is not one.
+    for budget in ["inf", "NaN", "1.5"] {
+        refused_with(&["design", "--budget", budget, "--out", o], 2, &["--budget <EVALUATIONS>"], &out);
+    }
+    for limit in [&["--time-limit", "0"][..], &["--time-limit=-1"], &["--time-limit", "inf"], &["--time-limit", "NaN"]] {
+        let args: Vec<&str> = ["design"].iter().chain(limit).chain(&["--out", o]).copied().collect();
+        refused(&args, 2, &["--time-limit", "greater than 0"], &out);
     }
     refused(&["design", "--threads", "0", "--out", o], 2, &["--threads 0", "1 to 1024"], &out);
     refused(&["design", "--threads", "1025", "--out", o], 2, &["--threads 1025", "1 to 1024"], &out);

@@ -13,7 +13,7 @@ use models::lti::tf::Tf;
 use models::plant::UncertaintyBox;
 use models::qft::QftDesignError;
 use models::qft::design::Design;
-use models::qft::engine::{self, BUDGET, Choice, Options, Outcome};
+use models::qft::engine::{self, BUDGET, Choice, Options, Outcome, TIME_LIMIT};
 use models::qft::specs::{Specs, Weighted, WeightedSpec};
 use models::qft::structures::LIBRARY;
 
@@ -77,9 +77,14 @@ pub struct DesignArgs {
     /// Controller structure, from the library.
     #[arg(long, value_enum, default_value = "auto")]
     pub structure: StructureArg,
-    /// Seconds the search may take over all structures.
-    #[arg(long, value_name = "SECONDS", default_value_t = BUDGET, allow_negative_numbers = true)]
-    pub budget: f64,
+    /// Work budget of the search: shapes scored over every structure and restart. Counted in
+    /// work, not seconds, so that one command gives one design on every machine.
+    #[arg(long, value_name = "EVALUATIONS", default_value_t = BUDGET as i64, allow_negative_numbers = true)]
+    pub budget: i64,
+    /// Seconds the design may take at most: an outer cap, past which the design depends on the
+    /// machine's speed.
+    #[arg(long, value_name = "SECONDS", default_value_t = TIME_LIMIT, allow_negative_numbers = true)]
+    pub time_limit: f64,
     /// Seed of the search: the same seed gives the same design, bit for bit.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
@@ -115,8 +120,11 @@ impl DesignArgs {
         if !(1..=8).contains(&self.order) {
             return Err(flag("order", self.order, "give a prefilter order from 1 to 8"));
         }
-        if !(self.budget > 0.0 && self.budget.is_finite()) {
-            return Err(flag("budget", self.budget, "give a finite number of seconds greater than 0"));
+        if self.budget < 2000 {
+            return Err(flag("budget", self.budget, "give at least 2000 score evaluations (default 300000)"));
+        }
+        if !(self.time_limit > 0.0 && self.time_limit.is_finite()) {
+            return Err(flag("time-limit", self.time_limit, "give a finite number of seconds greater than 0"));
         }
         let pool = thread_pool(self.threads)?;
         let plant = PlantArgs { plant: self.plant.clone(), vary: String::new(), points: self.grid };
@@ -138,7 +146,8 @@ impl DesignArgs {
             points: self.grid,
             structure: self.structure.0,
             seed: self.seed,
-            budget: self.budget,
+            budget: self.budget as usize,
+            time_limit: self.time_limit,
             prefilter_order: self.order,
             ..Options::default()
         };
@@ -230,9 +239,7 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         o.structure.order(),
         o.structure.summary
     );
-    if !o.tried.is_empty() {
-        s += &format!("  tried first, no design: {}\n", o.tried.join(", "));
-    }
+    s += &format!("  structures tried: {}\n", tried_text(o));
     s += &format!("  loop gain k = {:.6e}\n", o.gain);
     for (factor, values) in o.structure.split(&o.values) {
         let names = factor.variables().iter().map(|v| v.name());
@@ -261,7 +268,14 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         if corrections.is_empty() { "none".into() } else { corrections.join(", ") },
         o.witnesses.len()
     );
-    s += &format!("search: {} generations, {} shapes scored\n\n", o.generations, o.evaluations);
+    s += &format!(
+        "search: {} generations, {} of {} shapes scored; cost {:.2}x the paper-scaled reference {:.4e} V/N\n\n",
+        o.generations,
+        o.evaluations,
+        o.budget,
+        o.cost / o.reference_cost,
+        o.reference_cost
+    );
     s += "  w rad/s |  spread  allowed     margin | |FT|max    |Bu|     margin | |FT|min    |Bl|     margin\n";
     s += "----------+-----------------------------+----------------------------+---------------------------\n";
     for i in 0..a.frequencies.len() {
@@ -330,6 +344,8 @@ pub fn summary_json(o: &Outcome) -> serde_json::Value {
         "paper_cost": paper_cost(&o.design),
         "generations": o.generations,
         "evaluations": o.evaluations,
+        "budget": o.budget,
+        "reference_cost": o.reference_cost,
         "witnesses": o.witnesses.len(),
         "controller": o.design.controller.to_data(),
         "prefilter": o.design.prefilter.to_data(),
@@ -357,14 +373,24 @@ fn paper_cost(d: &Design) -> f64 {
     engine::cost(&Design::paper().controller, &d.specs)
 }
 
-/// What the report says of how the design was made: the structure the engine chose and the ones
-/// it tried first.
+/// Each structure the engine tried, with its cheapest design's cost or its closest miss.
+fn tried_text(o: &Outcome) -> String {
+    let one = |t: &engine::Tried| match (t.cost, t.violation_db) {
+        (Some(c), _) => format!("{} {c:.4e} V/N", t.structure.name),
+        (None, Some(v)) if v.is_finite() => format!("{} no design (misses by {v:.3} dB)", t.structure.name),
+        _ => format!("{} no design", t.structure.name),
+    };
+    o.tried.iter().map(one).collect::<Vec<_>>().join(", ")
+}
+
+/// What the report says of how the design was made: the structure the engine chose and every
+/// structure it tried.
 pub fn origin(o: &Outcome) -> String {
-    let tried = if o.tried.is_empty() { String::new() } else { format!(" after trying {}", o.tried.join(", ")) };
     format!(
-        "structure {} (order {}): {}; chosen by the search of qft design{tried}",
+        "structure {} (order {}): {}; chosen by the search of qft design, the cheapest of: {}",
         o.structure.name,
         o.structure.order(),
-        o.structure.summary
+        o.structure.summary,
+        tried_text(o)
     )
 }

@@ -1,5 +1,6 @@
 //! `qft plant --template`: the default plant file (the paper's actuator), commented, to start a
-//! plant of one's own from.
+//! plant of one's own from; `qft plant --zoo N --seed S --out DIR`: `N` plant files of the zoo
+//! ([`models::plant::zoo`]), actuators the engine was not tuned on.
 
 use super::Exit;
 use std::io::Write as _;
@@ -13,10 +14,17 @@ use crate::write::output::write_atomic;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Write the default plant file, with a comment on each parameter.
-    #[arg(long, required = true)]
+    #[arg(long, required_unless_present = "zoo", conflicts_with = "zoo")]
     template: bool,
-    /// Where to write it; default: standard output.
-    #[arg(long, value_name = "FILE.toml")]
+    /// Write N plant files of the zoo (small to large actuators, tight to wide spreads) into
+    /// the folder --out, with zoo.json listing each file's size and spread.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1000), requires = "out")]
+    zoo: Option<u16>,
+    /// Seed of the zoo: the same seed and N give the same plant files.
+    #[arg(long, value_name = "N", default_value_t = 0, requires = "zoo")]
+    seed: u64,
+    /// Where to write: the plant file (default: standard output), or the zoo's folder.
+    #[arg(long, value_name = "FILE.toml|DIR")]
     out: Option<PathBuf>,
 }
 
@@ -46,10 +54,31 @@ pub fn ranges_json(uncertainty: &UncertaintyBox) -> serde_json::Value {
 }
 
 pub fn run(args: &Args) -> Result<Exit, CommandError> {
+    if let (Some(n), Some(dir)) = (args.zoo, &args.out) {
+        return write_zoo(n as usize, args.seed, dir);
+    }
     let text = plant_file(&UncertaintyBox::paper());
     match &args.out {
         Some(path) => write_atomic(path, |w| w.write_all(text.as_bytes()))?,
         None => print!("{text}"),
     }
+    Ok(Exit::Success)
+}
+
+/// The zoo's plant files and `zoo.json` (`[{file, size, spread}]`) into `dir`.
+fn write_zoo(n: usize, seed: u64, dir: &std::path::Path) -> Result<Exit, CommandError> {
+    std::fs::create_dir_all(dir).map_err(crate::write::output::write_error(dir))?;
+    let boxes = models::plant::zoo::zoo(n, seed);
+    let header = format!("# qft plant --zoo {n} --seed {seed}: a box of the zoo (models::plant::zoo)\n");
+    let mut list = Vec::new();
+    for b in &boxes {
+        let file = format!("{}.toml", b.name);
+        let text = format!("{header}# size {:.4}, spread {:.4}\n{}", b.size, b.spread, plant_file(&b.uncertainty));
+        write_atomic(&dir.join(&file), |w| w.write_all(text.as_bytes()))?;
+        list.push(serde_json::json!({"file": file, "size": b.size, "spread": b.spread}));
+    }
+    let json = serde_json::to_string_pretty(&list).expect("the zoo's list serialises");
+    write_atomic(&dir.join("zoo.json"), |w| writeln!(w, "{json}"))?;
+    eprintln!("qft: {n} plant files of the zoo (seed {seed}) in {}", dir.display());
     Ok(Exit::Success)
 }

@@ -101,7 +101,7 @@ pub async fn response(State(s): Shared, body: Bytes) -> Answer {
 struct DesignRequest {
     structure: Option<String>,
     seed: Option<u64>,
-    budget: Option<f64>,
+    budget: Option<usize>,
 }
 
 /// A small JSON body of type `T`; an error names the field (`budget: ...`).
@@ -120,8 +120,8 @@ pub async fn design(State(s): Shared, body: Bytes) -> Answer {
     let name = r.structure.as_deref().unwrap_or("auto");
     let structure = StructureArg::named(name)
         .ok_or_else(|| ApiError::bad(format!("structure: {name:?} is none of the library's (see /api/session)")))?;
-    // The engine checks the options (a budget that is not a finite positive number of seconds,
-    // ...) before any work: a bad one is the request's fault.
+    // The engine checks the options (a budget below its least, ...) before any work: a bad one
+    // is the request's fault.
     let budget = r.budget.unwrap_or(BUDGET);
     let options = Options { structure: structure.0, seed: r.seed.unwrap_or(0), budget, ..Options::default() };
     let outcome = blocking(move || engine::design(&s.uncertainty, &s.design.specs, &options)).await?;

@@ -9,6 +9,8 @@
 //! - [`nonlinear`] and [`ode`]: the nonlinear actuator (its parameters, [`nonlinear::NonlinearPlant`],
 //!   and the simulator that integrates it, [`nonlinear::NonlinearSimulator`]) and its
 //!   error-controlled integrator;
+//! - [`zoo`]: a seeded generator of physically consistent boxes, small to large actuators, tight
+//!   to wide spreads ([`zoo::zoo`]), for judging the design engine on plants it was not tuned on;
 //! - [`error`]: [`PlantError`] (plant files, samplers) and [`NonlinearError`].
 //!
 //! May import: [`crate::lti`] and the file helpers. Nothing of QFT, designs or FMUs.
@@ -20,6 +22,7 @@ pub mod ode;
 pub mod params;
 pub mod samplers;
 pub mod uncertainty;
+pub mod zoo;
 
 pub use error::{NonlinearError, PlantError};
 pub use linear::Plant;

@@ -108,6 +108,22 @@ pub struct Range {
 }
 
 impl Range {
+    /// The range itself if its values are finite and physical for `p` and `min <= nominal <=
+    /// max`; otherwise the error naming the parameter and field.
+    pub fn check(self, p: Param) -> Result<Range, PlantError> {
+        let Range { nominal, min, max } = self;
+        for (field, value) in [("nominal", nominal), ("min", min), ("max", max)] {
+            p.check(field, value)?;
+        }
+        if min > max {
+            return Err(PlantError::MinAboveMax { param: p.name().into(), min, max });
+        }
+        if !(min..=max).contains(&nominal) {
+            return Err(PlantError::NominalOutOfRange { param: p.name().into(), nominal, min, max });
+        }
+        Ok(self)
+    }
+
     /// `n` values over the range. With `n` odd, `min`, `nominal` and `max` are always among them,
     /// spaced evenly on each side of the nominal (`n = 3` is the paper's {min, nominal, max});
     /// with `n` even they are spaced evenly from `min` to `max`; `n = 1` is the nominal.

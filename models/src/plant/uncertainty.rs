@@ -34,6 +34,15 @@ impl UncertaintyBox {
         }
     }
 
+    /// The box of `ranges` (in [`Param::ALL`]'s order), checked as the plant file is: each value
+    /// finite and physical, `min <= nominal <= max`.
+    pub fn from_ranges(ranges: [Range; 10]) -> Result<UncertaintyBox, PlantError> {
+        for p in Param::ALL {
+            ranges[p.index()].check(p)?;
+        }
+        Ok(UncertaintyBox { ranges })
+    }
+
     pub fn range(&self, p: Param) -> Range {
         self.ranges[p.index()]
     }
@@ -158,14 +167,8 @@ fn parse_range(p: Param, entry: &toml::de::DeTable) -> Result<Range, PlantError>
     if unit != p.unit() && legacy != p.unit() {
         return Err(PlantError::WrongUnit { param: p.name().into(), found: unit.into(), expected: p.unit().into() });
     }
-    let (nominal, min, max) = (number("nominal")?, number("min")?, number("max")?);
-    if min > max {
-        return Err(PlantError::MinAboveMax { param: p.name().into(), min, max });
-    }
-    if !(min..=max).contains(&nominal) {
-        return Err(PlantError::NominalOutOfRange { param: p.name().into(), nominal, min, max });
-    }
-    Ok(Range { nominal, min, max })
+    let range = Range { nominal: number("nominal")?, min: number("min")?, max: number("max")? };
+    range.check(p)
 }
 
 #[cfg(test)]

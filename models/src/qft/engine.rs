@@ -42,7 +42,7 @@ use crate::qft::analysis::{Analysis, analyze, dense_grid};
 use crate::qft::bounds::{Bound, BoundKind, PointSpec, jointly_satisfiable};
 use crate::qft::design::Design;
 use crate::qft::prefilter::{self, Band};
-use crate::qft::search::{self, Problem, Score, Searched, Settings};
+use crate::qft::search::{self, Problem, Score, Searched, Settings, Stop};
 use crate::qft::shaping::{self, PaperStructure, Shaped};
 use crate::qft::specs::Specs;
 use crate::qft::structures::{LIBRARY, Structure};
@@ -75,8 +75,13 @@ impl Choice {
     }
 }
 
-/// The default time budget of the search, seconds.
-pub const BUDGET: f64 = 60.0;
+/// The default work budget of the search: score evaluations over every structure and restart
+/// (about 30 s on 2 cores for the richest structures).
+pub const BUDGET: usize = 300_000;
+
+/// The default time limit of a design, seconds: an outer cap only, past which the outcome would
+/// depend on the machine's speed.
+pub const TIME_LIMIT: f64 = 600.0;
 
 /// Settings of the engine; [`Options::default`] is the paper's procedure.
 #[derive(Debug, Clone)]
@@ -86,9 +91,12 @@ pub struct Options {
     pub structure: Choice,
     /// Seed of the search's random numbers: the same seed gives the same design.
     pub seed: u64,
-    /// Seconds the search may take over all structures; past it the engine stops with the best
-    /// candidate so far (the only way the outcome can depend on the machine's speed).
-    pub budget: f64,
+    /// Score evaluations the search may take over every structure and restart (the work budget:
+    /// the same answer on every machine).
+    pub budget: usize,
+    /// Seconds the design may take; past it the engine stops with the best candidate so far (the
+    /// only way the outcome can depend on the machine's speed).
+    pub time_limit: f64,
     /// Phase grid of the bounds and of the phase-pair search, degrees.
     pub phase_step: f64,
     /// Gain tolerance of the tracking bounds, dB.
@@ -114,6 +122,7 @@ impl Default for Options {
             structure: Choice::Auto,
             seed: 0,
             budget: BUDGET,
+            time_limit: TIME_LIMIT,
             phase_step: 1.0,
             gain_tol_db: 0.1,
             prefilter_order: 3,
@@ -145,18 +154,24 @@ impl Timings {
 #[derive(Debug, Clone)]
 pub struct Outcome {
     pub design: Design,
-    /// The structure of the controller, and the structures tried before it.
+    /// The structure of the controller.
     pub structure: &'static Structure,
-    pub tried: Vec<&'static str>,
+    /// Every structure the engine tried, in the order it first did, with its cost or its closest
+    /// miss (this design's structure among them).
+    pub tried: Vec<Tried>,
     /// The factors' variable values (rad/s, dampings), in the structure's order.
     pub values: Vec<f64>,
     /// The loop gain in front of the unit-gain shape.
     pub gain: f64,
     /// The controller's high-frequency gain, V/N ([`crate::qft::structures::high_frequency_gain`]).
     pub cost: f64,
-    /// Generations and score evaluations of the search, over every attempt.
+    /// Generations and score evaluations of the search, over every attempt and restart, and the
+    /// work budget ([`Options::budget`]) they were counted against.
     pub generations: usize,
     pub evaluations: usize,
+    pub budget: usize,
+    /// The cost the plant's gain suggests ([`reference_cost`]), V/N.
+    pub reference_cost: f64,
     /// Frequencies the correction added, with the kind of bound added there.
     pub corrections: Vec<(f64, BoundKind)>,
     /// Plants of the grid the correction made stability witnesses (unstable plants the bounds
@@ -220,8 +235,11 @@ fn check_options(specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
     if !(o.reserve > 0.0 && o.reserve < 1.0) {
         return bad("reserve", o.reserve, "in (0, 1)");
     }
-    if !(o.budget > 0.0 && o.budget.is_finite()) {
-        return bad("budget", o.budget, "a finite number of seconds greater than 0");
+    if o.budget < MIN_SEARCH {
+        return bad("budget", o.budget as f64, "at least 2000 score evaluations");
+    }
+    if !(o.time_limit > 0.0 && o.time_limit.is_finite()) {
+        return bad("time_limit", o.time_limit, "a finite number of seconds greater than 0");
     }
     Ok(())
 }
@@ -294,93 +312,412 @@ fn dense_violation(
 /// leaves; a structure that cannot be shaped with the smallest cannot with a larger one.
 pub const RESERVE_STEPS: [f64; 3] = [0.25, 0.5, 1.0];
 
-/// Designs `K` and `F` for the uncertainty box `uncertainty` to meet `specs`: for each structure
-/// of `o.structure` in turn, with the reserves of [`RESERVE_STEPS`] (times `o.reserve`) while
-/// the prefilter does not fit. The first design found is the result; where none is,
-/// [`QftDesignError::NotFound`] gives the closest candidate of all. The timings add up every
-/// attempt.
+/// Designs `K` and `F` for the uncertainty box `uncertainty` to meet `specs`, within the work
+/// budget `o.budget` (score evaluations) and the time limit `o.time_limit`:
+///
+/// 1. **Climb**: each structure of `o.structure` in turn, simplest first, with the reserves of
+///    [`RESERVE_STEPS`] (times `o.reserve`) while the prefilter does not fit. Once one gives a
+///    verified design, the next richer ones are tried while each lowers the cost by more than
+///    [`RICHER_GAIN`] (5 %); the cheapest verified design is kept.
+/// 2. **Restarts**: while no structure has given a design, the search of the structure whose
+///    candidate came closest (its violation in dB times one more than its restarts so far, so
+///    that one stuck structure does not take the whole budget) starts again, from a seed drawn
+///    from `o.seed` ([`restart_seed`]), a population one size larger each time (up to three
+///    times the first), every other time from its closest candidate and otherwise afresh. A
+///    design found climbs on from there.
+/// 3. **Polish**: where the design costs more than [`POLISH_ABOVE`] times the plant's
+///    paper-scaled reference ([`reference_cost`]), rounds of restarts, each held below the best
+///    cost: the best structure's search around the best design (its unit point perturbed), every
+///    other structure's from its own candidate; until a round lowers the cost by less than 1 %
+///    ([`POLISH_PATIENCE`]) or the budget is spent.
+///
+/// Every step is counted in evaluations, so the same seed gives the same design bit for bit on
+/// any machine and thread count; only the time limit, an outer cap, depends on the machine.
+/// Where no design is found, [`QftDesignError::NotFound`] gives the closest candidate of all and
+/// what stopped the search.
 pub fn design(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Result<Outcome, QftDesignError> {
     check_options(specs, o)?;
-    let start = Instant::now();
-    let deadline = start + std::time::Duration::from_secs_f64(o.budget);
-    let mut time = Timings::default();
-    let clock = Instant::now();
-    let setup = Setup::new(uncertainty, specs, o);
-    time.templates += clock.elapsed().as_secs_f64();
-    let clock = Instant::now();
-    let point_bounds = PointBounds::new(&setup, specs, o)?;
-    time.bounds += clock.elapsed().as_secs_f64();
-    let (mut tried, mut closest): (Vec<&'static str>, Option<Closest>) = (Vec::new(), None);
-    let (mut out_of_time, mut prefilter_error) = (false, None);
-    let mut previous: Option<(&'static Structure, Vec<f64>)> = None;
-    // The bounds at the design frequencies of each reserve, computed once for every structure.
-    let mut reserve_bounds: [Option<Result<Vec<Bound>, Failure>>; RESERVE_STEPS.len()] = Default::default();
-    for structure in o.structure.structures() {
+    let mut run = Run::new(uncertainty, specs, o)?;
+    let structures = o.structure.structures();
+    let mut best = run.climb(&structures, 0, None)?;
+    while best.is_none() {
+        let Some(i) = run.closest_to_restart(&structures) else { break };
+        best = run.restart(&structures, i)?;
+    }
+    let Some(best) = best else { return Err(run.not_found()) };
+    run.polish(&structures, best)
+}
+
+/// What fails the search when no structure gives a design: the closest candidate, and what
+/// stopped it.
+fn not_found(tried: &[Tried], work: &Work, seconds: f64) -> QftDesignError {
+    let closest = tried
+        .iter()
+        .filter_map(|t| t.closest.as_ref())
+        .min_by(|a, b| a.violation_db.total_cmp(&b.violation_db))
+        .expect("a failed design tried a structure");
+    QftDesignError::NotFound {
+        structures: tried.iter().map(|t| t.structure.name.to_string()).collect(),
+        best: closest.structure.into(),
+        frequency: closest.frequency,
+        bound: closest.bound,
+        violation_db: closest.violation_db,
+        seconds,
+        evaluations: work.used,
+        budget: work.limit,
+        stopped: work.stopped(),
+    }
+}
+
+/// The cost above which a design is polished, as a multiple of [`reference_cost`].
+pub const POLISH_ABOVE: f64 = 2.0;
+
+/// Polish rounds in a row that may lower the cost by less than 1 % before the polish stops.
+pub const POLISH_PATIENCE: usize = 1;
+
+/// How much cheaper (relative) a richer structure's design must be for the climb to go on.
+pub const RICHER_GAIN: f64 = 0.05;
+
+/// The frequency the paper's nominal loop crosses 0 dB at, rad/s: where the loop gain of any
+/// plant must come to about 1 for the paper's tracking bounds.
+const PAPER_CROSSOVER: f64 = 17.1;
+
+/// The cost a plant's gain suggests: the paper's `K` (3.113e-3 V/N) scaled by the paper's
+/// nominal plant gain over this nominal's at the paper's crossover, so that the loop crosses
+/// over where the paper's does. A design far above it is polished ([`POLISH_ABOVE`]); the zoo
+/// bench prints each design's cost over it.
+pub fn reference_cost(nominal: &Plant, specs: &Specs) -> f64 {
+    let paper = UncertaintyBox::paper().nominal().tf().freqresp(PAPER_CROSSOVER).norm();
+    cost(&Design::paper().controller, specs) * paper / nominal.tf().freqresp(PAPER_CROSSOVER).norm()
+}
+
+/// The seed of restart `restart` of structure `structure` (its place in the library): `seed`
+/// itself for the first search, then a splitmix64 draw from it, so that restarts are
+/// independent of each other and of the seeds a user gives next.
+pub fn restart_seed(seed: u64, structure: usize, restart: usize) -> u64 {
+    if restart == 0 {
+        return seed;
+    }
+    let mut z = seed ^ ((structure as u64) << 32 | restart as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The work budget: score evaluations used and allowed, and the time limit.
+#[derive(Debug)]
+struct Work {
+    used: usize,
+    limit: usize,
+    deadline: Instant,
+    timed_out: bool,
+}
+
+impl Work {
+    fn remaining(&self) -> usize {
+        self.limit.saturating_sub(self.used)
+    }
+
+    /// True when no search can run any more.
+    fn spent(&self) -> bool {
+        self.remaining() == 0 || self.timed_out || Instant::now() > self.deadline
+    }
+
+    fn stopped(&self) -> Option<Stop> {
+        if self.timed_out || Instant::now() > self.deadline {
+            Some(Stop::TimeLimit)
+        } else if self.remaining() < MIN_SEARCH {
+            Some(Stop::Budget)
+        } else {
+            None
+        }
+    }
+}
+
+/// Evaluations below which a restart is not worth starting: one population of the richest
+/// structure for a few generations.
+const MIN_SEARCH: usize = 2_000;
+
+/// One structure as the engine tried it: how often, its best design's cost, its closest miss.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Tried {
+    #[serde(serialize_with = "structure_name")]
+    pub structure: &'static Structure,
+    /// Searches run (the first and each restart or polish).
+    pub searches: usize,
+    /// The cost of its cheapest verified design, V/N.
+    pub cost: Option<f64>,
+    /// Its closest failed candidate, where it had no design.
+    #[serde(skip)]
+    closest: Option<Closest>,
+    /// The closest candidate's worst violation (dB), where it had no design.
+    pub violation_db: Option<f64>,
+}
+
+fn structure_name<S: serde::Serializer>(s: &&'static Structure, to: S) -> Result<S::Ok, S::Error> {
+    to.serialize_str(s.name)
+}
+
+/// The state of one [`design`]: what every attempt shares, the work done, each structure tried.
+struct Run<'a> {
+    setup: Setup,
+    point_bounds: PointBounds,
+    specs: &'a Specs,
+    o: &'a Options,
+    /// The bounds at the design frequencies of each reserve, computed once for every structure.
+    reserve_bounds: [Option<Result<Vec<Bound>, Failure>>; RESERVE_STEPS.len()],
+    time: Timings,
+    work: Work,
+    start: Instant,
+    tried: Vec<Tried>,
+    generations: usize,
+    /// A shaped loop whose prefilter no reserve could fit: the furthest a failed attempt got.
+    prefilter_error: Option<QftDesignError>,
+}
+
+impl<'a> Run<'a> {
+    fn new(uncertainty: &UncertaintyBox, specs: &'a Specs, o: &'a Options) -> Result<Run<'a>, QftDesignError> {
+        let start = Instant::now();
+        let mut time = Timings::default();
+        let setup = Setup::new(uncertainty, specs, o);
+        time.templates += start.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        let point_bounds = PointBounds::new(&setup, specs, o)?;
+        time.bounds += clock.elapsed().as_secs_f64();
+        let deadline = start + std::time::Duration::from_secs_f64(o.time_limit);
+        Ok(Run {
+            setup,
+            point_bounds,
+            specs,
+            o,
+            reserve_bounds: Default::default(),
+            time,
+            work: Work { used: 0, limit: o.budget, deadline, timed_out: false },
+            start,
+            tried: Vec::new(),
+            generations: 0,
+            prefilter_error: None,
+        })
+    }
+
+    /// The entry of `structure` in [`Run::tried`], added on first use.
+    fn tried(&mut self, structure: &'static Structure) -> &mut Tried {
+        let i = match self.tried.iter().position(|t| std::ptr::eq(t.structure, structure)) {
+            Some(i) => i,
+            None => {
+                let t = Tried { structure, searches: 0, cost: None, closest: None, violation_db: None };
+                self.tried.push(t);
+                self.tried.len() - 1
+            }
+        };
+        &mut self.tried[i]
+    }
+
+    /// Step 1 of [`design`] from `structures[from]` on, with `best` the design so far.
+    fn climb(
+        &mut self,
+        structures: &[&'static Structure],
+        from: usize,
+        mut best: Option<Outcome>,
+    ) -> Result<Option<Outcome>, QftDesignError> {
+        for (i, &structure) in structures.iter().enumerate().skip(from) {
+            if self.work.spent() {
+                break;
+            }
+            // Each structure a fair share of what is left, so that the first pass reaches them all.
+            let share = self.work.remaining() / (structures.len() - i);
+            // The closest (or best) candidate of the structure tried before, where this one extends it.
+            let before = self.tried.last().and_then(|t| {
+                let values = match (&best, &t.closest) {
+                    (Some(b), _) => b.values.clone(),
+                    (None, Some(c)) if !c.values.is_empty() => c.values.clone(),
+                    _ => return None,
+                };
+                structure.extend(t.structure, &values, search_range(self.specs))
+            });
+            let ceiling = best.as_ref().map_or(f64::INFINITY, |b| (1.0 - RICHER_GAIN) * b.cost);
+            let found = self.attempt(structure, 0, before.into_iter().collect(), ceiling, share)?;
+            match (found, &best) {
+                (Some(o), Some(b)) if o.cost < (1.0 - RICHER_GAIN) * b.cost => best = Some(o),
+                (Some(_), Some(_)) | (None, Some(_)) => break,
+                (Some(o), None) => best = Some(o),
+                (None, None) => {}
+            }
+        }
+        Ok(best)
+    }
+
+    /// The structure step 2 of [`design`] restarts next, by its place in `structures`; `None`
+    /// when the budget is spent or no candidate can be restarted from.
+    fn closest_to_restart(&self, structures: &[&'static Structure]) -> Option<usize> {
+        if self.work.remaining() < MIN_SEARCH || self.work.spent() {
+            return None;
+        }
+        let rank = |t: &Tried| t.closest.as_ref().map(|c| c.violation_db * t.searches as f64);
+        self.tried
+            .iter()
+            // A structure without variables (the integrator) gives the same candidate every time.
+            .filter(|t| t.structure.dimension() > 0 && rank(t).is_some_and(f64::is_finite))
+            .min_by(|a, b| rank(a).unwrap().total_cmp(&rank(b).unwrap()))
+            .and_then(|t| structures.iter().position(|s| std::ptr::eq(*s, t.structure)))
+    }
+
+    /// Restarts the search of `structures[i]` from its closest candidate; a design found climbs
+    /// on to the richer structures.
+    fn restart(&mut self, structures: &[&'static Structure], i: usize) -> Result<Option<Outcome>, QftDesignError> {
+        let structure = structures[i];
+        let t = self.tried(structure);
+        // Every other restart starts from the closest candidate (a neighbourhood that came close),
+        // the others afresh (a region the population may have converged away from).
+        let restart = t.searches;
+        let starts = t.closest.iter().filter(|_| restart % 2 == 0).map(|c| c.values.clone()).collect();
+        let share = self.work.remaining();
+        match self.attempt(structure, restart, starts, f64::INFINITY, share)? {
+            Some(o) => self.climb(structures, i + 1, Some(o)),
+            None => Ok(None),
+        }
+    }
+
+    /// Step 3 of [`design`]: `best` polished where it costs far more than its reference. Each
+    /// round restarts the best structure's search around the best design and every other
+    /// structure tried from its own candidate, each held below 99 % of the best cost so far; the
+    /// polish ends after a round that lowers the cost by less than 1 %, or with the budget.
+    fn polish(mut self, structures: &[&'static Structure], mut best: Outcome) -> Result<Outcome, QftDesignError> {
+        let reference = reference_cost(&self.setup.nominal, self.specs);
+        let range = search_range(self.specs);
+        let mut idle = 0;
+        while best.cost > POLISH_ABOVE * reference && idle < POLISH_PATIENCE {
+            let round_start = best.cost;
+            for &structure in structures {
+                if self.work.remaining() < MIN_SEARCH || self.work.spent() {
+                    break;
+                }
+                let t = self.tried(structure);
+                let restart = t.searches;
+                let starts = if std::ptr::eq(structure, best.structure) {
+                    around(&best.values, structure, range, restart_seed(self.o.seed, LIBRARY.len(), restart))
+                } else {
+                    t.closest.iter().map(|c| c.values.clone()).filter(|v| !v.is_empty()).collect()
+                };
+                let share = self.work.remaining();
+                if let Some(o) = self.attempt(structure, restart, starts, 0.99 * best.cost, share)? {
+                    best = o;
+                }
+            }
+            idle = if best.cost < 0.99 * round_start { 0 } else { idle + 1 };
+            if self.work.remaining() < MIN_SEARCH || self.work.spent() {
+                break;
+            }
+        }
+        best.tried = self.tried.clone();
+        best.generations = self.generations;
+        best.evaluations = self.work.used;
+        best.budget = self.work.limit;
+        best.reference_cost = reference;
+        best.timings = self.time;
+        Ok(best)
+    }
+
+    fn not_found(self) -> QftDesignError {
+        if let Some(e) = self.prefilter_error {
+            return e;
+        }
+        not_found(&self.tried, &self.work, self.start.elapsed().as_secs_f64())
+    }
+
+    /// Search `restart` of `structure` (0 is the first), with the reserves of [`RESERVE_STEPS`]
+    /// while the prefilter does not fit, its population started from the values `starts`. The
+    /// design, if it costs less than `ceiling`, or `None` with the structure's closest candidate
+    /// updated; its searches stop after `share` evaluations.
+    fn attempt(
+        &mut self,
+        structure: &'static Structure,
+        restart: usize,
+        starts: Vec<Vec<f64>>,
+        ceiling: f64,
+        share: usize,
+    ) -> Result<Option<Outcome>, QftDesignError> {
+        let until = self.work.used + share;
+        let index = LIBRARY.iter().position(|s| std::ptr::eq(s, structure)).unwrap_or(LIBRARY.len());
+        let seed = restart_seed(self.o.seed, index, restart);
+        self.tried(structure).searches += 1;
         for (i, factor) in RESERVE_STEPS.into_iter().enumerate() {
-            let attempt = Attempt { structure, reserve: o.reserve * factor, deadline };
-            let bounds = reserve_bounds[i].get_or_insert_with(|| {
+            let reserve = self.o.reserve * factor;
+            let (setup, point_bounds, specs, o) = (&self.setup, &self.point_bounds, self.specs, self.o);
+            let time = &mut self.time;
+            let bounds = self.reserve_bounds[i].get_or_insert_with(|| {
                 let clock = Instant::now();
-                let b = design_frequency_bounds(&setup, &point_bounds, specs, o, attempt.reserve);
+                let b = design_frequency_bounds(setup, point_bounds, specs, o, reserve);
                 time.bounds += clock.elapsed().as_secs_f64();
                 b
             });
-            // The closest candidate of the structure tried before, where this one extends it.
-            let seeds: Vec<Vec<f64>> =
-                previous.iter().filter_map(|(s, x)| structure.extend(s, x, search_range(specs))).collect();
+            // Restarts afresh (odd ones, see `Run::restart`) explore: DE/rand/1.
+            let (population, greedy) = (restart.min(2) + 1, restart % 2 == 0);
+            let attempt = Attempt { structure, reserve, seed, population, greedy, starts: &starts, ceiling, until };
             let result = match bounds.clone() {
-                Ok(bounds) => design_with_reserve(&setup, bounds, specs, o, &attempt, &seeds, &mut time),
+                Ok(bounds) => {
+                    design_with_reserve(setup, bounds, specs, o, &attempt, &mut self.work, time, &mut self.generations)
+                }
                 Err(Failure::Shaping(c)) => Err(Failure::Shaping(Closest { structure: structure.name, ..c })),
                 Err(e) => Err(e),
             };
             match result {
-                Ok(mut outcome) => {
-                    outcome.tried = tried;
-                    return Ok(outcome);
+                Ok(outcome) => {
+                    let t = self.tried(structure);
+                    t.cost = Some(t.cost.map_or(outcome.cost, |c| c.min(outcome.cost)));
+                    return Ok(Some(outcome));
                 }
                 Err(Failure::Error(e)) => return Err(e),
                 Err(Failure::Shaping(c)) => {
-                    out_of_time |= c.out_of_time;
-                    if !c.values.is_empty() {
-                        previous = Some((structure, c.values.clone()));
+                    let t = self.tried(structure);
+                    if t.closest.as_ref().is_none_or(|b| c.violation_db < b.violation_db) {
+                        t.violation_db = Some(c.violation_db);
+                        t.closest = Some(c);
                     }
-                    if closest.as_ref().is_none_or(|b| c.violation_db < b.violation_db) {
-                        closest = Some(c);
-                    }
-                    break;
+                    return Ok(None);
                 }
-                Err(Failure::Prefilter(e)) => prefilter_error = Some(e),
+                Err(Failure::Prefilter(e)) => self.prefilter_error = Some(e),
+                Err(Failure::NotCheaper) => return Ok(None),
             }
-            if out_of_time {
+            if self.work.spent() {
                 break;
             }
         }
-        tried.push(structure.name);
-        if out_of_time {
-            break;
-        }
+        Ok(None)
     }
-    // A loop was shaped but no reserve left its prefilter a fit in the band: the furthest any
-    // attempt got.
-    if let Some(e) = prefilter_error {
-        return Err(e);
-    }
-    let c = closest.expect("an attempt that fails is a shaping or a prefilter failure");
-    Err(QftDesignError::NotFound {
-        structures: tried.iter().map(|s| s.to_string()).collect(),
-        best: c.structure.into(),
-        frequency: c.frequency,
-        bound: c.bound,
-        violation_db: c.violation_db,
-        seconds: start.elapsed().as_secs_f64(),
-        out_of_time,
-    })
 }
 
-/// One attempt of [`design`]: a structure, a prefilter reserve, and the time it must end by.
-struct Attempt {
+/// Start points around the values `x` of `structure`: `x` itself and points whose unit
+/// coordinates are moved by up to 0.05 each (drawn from `seed`), a neighbourhood for the polish.
+fn around(x: &[f64], structure: &Structure, range: (f64, f64), seed: u64) -> Vec<Vec<f64>> {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let u = structure.unit(x, range);
+    let moved = |rng: &mut rand::rngs::StdRng| -> Vec<f64> {
+        u.iter().map(|&c| (c + 0.1 * (rng.random::<f64>() - 0.5)).clamp(0.0, 1.0)).collect()
+    };
+    let mut points = vec![x.to_vec()];
+    for _ in 0..search::population_size(structure.dimension()) / 2 {
+        points.push(structure.values(&moved(&mut rng), range));
+    }
+    points
+}
+
+/// One attempt of [`design`]: a structure, a prefilter reserve, the seed, the population (as a
+/// multiple of [`search::population_size`]) and the values its search starts from.
+struct Attempt<'s> {
     structure: &'static Structure,
     reserve: f64,
-    deadline: Instant,
+    seed: u64,
+    population: usize,
+    /// The search's strategy ([`Settings::greedy`]).
+    greedy: bool,
+    starts: &'s [Vec<f64>],
+    /// A cost the design must come below; a loop shaped at or above it ends the attempt
+    /// ([`Failure::NotCheaper`]) before its dense check.
+    ceiling: f64,
+    /// The evaluation count ([`Work::used`]) the attempt must stop at.
+    until: usize,
 }
 
 /// How an attempt fails: no loop shaped (the next structure may succeed), with the closest
@@ -391,6 +728,9 @@ enum Failure {
     Shaping(Closest),
     Prefilter(QftDesignError),
     Error(QftDesignError),
+    /// The loop shaped costs no less than the attempt's ceiling: it cannot improve on the design
+    /// in hand (bounds the dense check adds only raise the cost).
+    NotCheaper,
 }
 
 impl From<QftDesignError> for Failure {
@@ -404,13 +744,12 @@ impl From<QftDesignError> for Failure {
 #[derive(Debug, Clone)]
 struct Closest {
     structure: &'static str,
-    /// Its variable values, to start the next structure's search from ([`Structure::extend`]);
-    /// empty where no search ran.
+    /// Its variable values, to start the next structure's search from ([`Structure::extend`])
+    /// and its own restarts; empty where no search ran.
     values: Vec<f64>,
     frequency: f64,
     bound: BoundKind,
     violation_db: f64,
-    out_of_time: bool,
 }
 
 /// The bounds of the single-plant specs (stability and any weighted spec) at the design and guard
@@ -533,7 +872,6 @@ fn tracking_bound(t: &Template, specs: &Specs, o: &Options, reserve: f64) -> Res
                 frequency,
                 bound,
                 violation_db: f64::INFINITY,
-                out_of_time: false,
             };
             Err(Failure::Shaping(c))
         }
@@ -542,28 +880,31 @@ fn tracking_bound(t: &Template, specs: &Specs, o: &Options, reserve: f64) -> Res
 }
 
 /// [`design`] with one structure and one reserve from the bounds of that reserve, adding the time
-/// of each stage to `time`.
+/// of each stage to `time`, the evaluations to `work` and the generations to `generations`.
+#[allow(clippy::too_many_arguments)]
 fn design_with_reserve(
     setup: &Setup,
     mut bounds: Vec<Bound>,
     specs: &Specs,
     o: &Options,
     attempt: &Attempt,
-    seeds: &[Vec<f64>],
+    work: &mut Work,
     time: &mut Timings,
+    generations: &mut usize,
 ) -> Result<Outcome, Failure> {
     let Setup { plants, nominal, dense, .. } = setup;
-    let Attempt { structure, reserve, deadline } = *attempt;
+    let Attempt { structure, reserve, seed, population, greedy, starts, ceiling, until } = *attempt;
     let o = &Options { reserve, ..o.clone() };
-    let shaping_failure = |values, frequency, bound, violation_db, out_of_time| {
-        Failure::Shaping(Closest { structure: structure.name, values, frequency, bound, violation_db, out_of_time })
+    let shaping_failure = |values, frequency, bound, violation_db| {
+        Failure::Shaping(Closest { structure: structure.name, values, frequency, bound, violation_db })
     };
     let freqs = &specs.frequencies;
     let range = search_range(specs);
-    let settings = Settings::for_dimension(structure.dimension(), o.seed, Some(deadline));
+    let mut settings = Settings::for_dimension(structure.dimension(), seed, 0, Some(work.deadline));
+    settings.population *= population;
+    settings.greedy = greedy;
     let mut population: Vec<Vec<f64>> =
-        seeds.iter().chain([&structure.start(range)]).map(|x| structure.unit(x, range)).collect();
-    let (mut generations, mut evaluations) = (0, 0);
+        starts.iter().chain([&structure.start(range)]).map(|x| structure.unit(x, range)).collect();
     let tracking_grid = logspace(freqs[0], freqs[freqs.len() - 1], DENSE_TRACKING);
     let unity = Tf::gain(1.0);
     let mut corrections = Vec::new();
@@ -572,18 +913,22 @@ fn design_with_reserve(
         let clock = Instant::now();
         let problem =
             witnesses.iter().fold(Problem::new(structure, &bounds, nominal, range), |p, &w| p.with_witness(&plants[w]));
+        settings.evaluations = until.min(work.limit).saturating_sub(work.used);
         let found: Searched = search::search(&problem, &population, &settings);
-        (generations, evaluations) = (generations + found.generations, evaluations + found.evaluations);
+        *generations += found.generations;
+        work.used += found.evaluations;
+        work.timed_out |= found.stopped == Some(Stop::TimeLimit);
         // The search resumes from the better half of its population; the other half is drawn
         // again from the seed (the first round's random points, scored against the new bounds),
         // so that it can leave the region the added bounds have just closed.
         population = found.population[..found.population.len().div_ceil(2)].to_vec();
         time.shaping += clock.elapsed().as_secs_f64();
         let (gain, cost) = match found.score {
+            Score::Met { cost, .. } if cost >= ceiling => return Err(Failure::NotCheaper),
             Score::Met { gain, cost } => (gain, cost),
             Score::Violated { db, bound } => {
                 let (w, kind) = problem.blame(&found.best, bound);
-                return Err(shaping_failure(structure.values(&found.best, range), w, kind, db, found.out_of_time));
+                return Err(shaping_failure(structure.values(&found.best, range), w, kind, db));
             }
         };
         let controller = problem.controller(&found.best, gain);
@@ -600,7 +945,7 @@ fn design_with_reserve(
             break (found, controller, gain, cost, full, tracking.expect("computed when the loop is stable"));
         };
         if corrections.len() + witnesses.len() >= o.max_corrections {
-            return Err(shaping_failure(structure.values(&found.best, range), w, kind, excess_db, false));
+            return Err(shaping_failure(structure.values(&found.best, range), w, kind, excess_db));
         }
         // An unstable plant the bounds did not see joins the stability witnesses (see
         // `search`); the nominal is one already, so its instability is a frequency's to correct.
@@ -653,12 +998,15 @@ fn design_with_reserve(
     Ok(Outcome {
         design: result,
         structure,
+        // The run's own account (structures tried, work, timings) is filled in by `Run::polish`.
         tried: Vec::new(),
         values: structure.values(&found.best, range),
         gain,
         cost,
-        generations,
-        evaluations,
+        generations: 0,
+        evaluations: 0,
+        budget: 0,
+        reference_cost: 0.0,
         corrections,
         witnesses: witnesses.iter().map(|&i| plants[i]).collect(),
         prefilter_order: fit.order,
@@ -666,7 +1014,7 @@ fn design_with_reserve(
         dense_band_excess_db,
         dense_band_frequency,
         reserve: o.reserve,
-        timings: *time,
+        timings: Timings::default(),
         plants: plants.len(),
     })
 }
@@ -802,10 +1150,23 @@ mod tests {
         // M = 1.0 can be met at every design frequency (a loop with phase lead near 0.01 rad/s
         // keeps Re L > -1/2): what fails is the structure, and the advice says so.
         let specs = Specs { m: 1.0, ..Specs::paper() };
-        let pdd2 = Options { structure: Choice::One(Structure::by_name("pdd2").unwrap()), ..Options::default() };
+        // Restarts fill the budget (20000 evaluations here) before the search gives up.
+        let pdd2 = Options {
+            structure: Choice::One(Structure::by_name("pdd2").unwrap()),
+            budget: 20_000,
+            ..Options::default()
+        };
         let err = design(&UncertaintyBox::paper(), &specs, &pdd2).expect_err("no PDD2 design");
-        assert!(matches!(&err, QftDesignError::NotFound { structures, .. } if structures == &["pdd2"]), "{err}");
-        assert!(err.to_string().contains("richer structure") && !err.to_string().contains("loosen"), "{err}");
+        match &err {
+            QftDesignError::NotFound { structures, evaluations, stopped, .. } => {
+                assert_eq!(structures, &["pdd2"]);
+                assert_eq!(*stopped, Some(Stop::Budget), "{err}");
+                assert!(*evaluations > 20_000 - MIN_SEARCH, "{err}");
+            }
+            other => panic!("{other}"),
+        }
+        assert!(err.to_string().contains("whole budget was spent: give a larger --budget or a richer structure"), "{err}");
+        assert!(!err.to_string().contains("loosen"), "{err}");
     }
 
     #[test]

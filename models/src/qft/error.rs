@@ -5,6 +5,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::bounds::BoundKind;
+use super::search::Stop;
 use crate::lti::LtiError;
 
 /// Errors reading a design (the JSON file holding controller, prefilter and specs).
@@ -48,6 +49,15 @@ const RICHER: &str = " (the specs are not the obstacle: `qft design` reports a s
 /// Three decimals, or three significant digits below 0.01 (a miss of 2e-4 dB is not "0.000").
 fn three_digits(x: f64) -> String {
     if x != 0.0 && x.abs() < 0.01 { format!("{x:.2e}") } else { format!("{x:.3}") }
+}
+
+/// What to do after a search that found nothing, from what stopped it.
+fn advice(stopped: Option<Stop>) -> &'static str {
+    match stopped {
+        Some(Stop::Budget) => "the whole budget was spent: give a larger --budget or a richer structure",
+        Some(Stop::TimeLimit) => "stopped by the time limit: give a larger --time-limit or a richer structure",
+        None => "every search converged before the budget ran out: give a richer structure",
+    }
 }
 
 /// The kinds of `bounds`, joined with "and".
@@ -98,14 +108,16 @@ pub enum QftDesignError {
     SpecInfeasible { frequency: f64, bounds: Vec<BoundKind> },
     /// The search found no shape of any structure tried that meets every bound with a stable
     /// nominal loop: `best` (a structure name) came closest, missing the `bound` at `frequency`
-    /// by `violation_db`. `out_of_time` when the `--budget` stopped it.
+    /// by `violation_db`, after `evaluations` shapes scored of the `budget`. `stopped` says what
+    /// ended it: the work budget (`budget`; a larger `--budget` may find one), the time limit
+    /// (`time_limit`), or neither (`null`: every search converged and no restart can start from
+    /// its candidate; only a richer structure helps).
     #[error(
         "no design found: the closest candidate ({best}) misses the {bound} bound at {frequency:.4} rad/s \
-         by {} dB; tried {} in {seconds:.1} s{}; give a larger --budget or a richer \
-         structure{RICHER}",
+         by {} dB; tried {} in {seconds:.1} s, {evaluations} of {budget} shapes scored; {}{RICHER}",
         three_digits(*.violation_db),
         .structures.join(", "),
-        if *.out_of_time { ", stopped by the budget" } else { "" }
+        advice(*.stopped)
     )]
     NotFound {
         structures: Vec<String>,
@@ -114,7 +126,9 @@ pub enum QftDesignError {
         bound: BoundKind,
         violation_db: f64,
         seconds: f64,
-        out_of_time: bool,
+        evaluations: usize,
+        budget: usize,
+        stopped: Option<Stop>,
     },
     /// No stable minimum-phase prefilter of the order (or of any order up to the limit tried)
     /// keeps every plant's `|F T|` in `[|Bl|, |Bu|]`; `frequency` is where the band is narrowest.

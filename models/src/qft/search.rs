@@ -297,21 +297,48 @@ fn least_violation(sets: &[Vec<Interval>], stabilizing: bool) -> Score {
 #[derive(Debug, Clone, Copy)]
 pub struct Settings {
     pub seed: u64,
+    /// Points in the population.
+    pub population: usize,
+    /// DE/current-to-best/1 (greedy: each trial pulled towards the best) when true, DE/rand/1
+    /// (exploring: no pull) when false.
+    pub greedy: bool,
     /// Generations at most.
     pub generations: usize,
     /// Stop when the best met cost has improved by less than [`Settings::tolerance`] (relative)
     /// over this many generations, or the best violation by less than 1e-3 dB over twice as many.
     pub patience: usize,
     pub tolerance: f64,
-    /// Stop (with the best so far) once past this instant.
+    /// Score evaluations at most: the search stops (with the best so far) before a generation
+    /// that would pass it. The work budget, the same on every machine.
+    pub evaluations: usize,
+    /// Stop (with the best so far) once past this instant: the outer cap in seconds.
     pub deadline: Option<Instant>,
 }
 
 impl Settings {
-    /// The defaults for a structure of `dimension` variables.
-    pub fn for_dimension(dimension: usize, seed: u64, deadline: Option<Instant>) -> Settings {
-        Settings { seed, generations: 100 + 100 * dimension, patience: 40, tolerance: 1e-3, deadline }
+    /// The defaults for a structure of `dimension` variables, within `evaluations` scores.
+    pub fn for_dimension(dimension: usize, seed: u64, evaluations: usize, deadline: Option<Instant>) -> Settings {
+        Settings {
+            seed,
+            population: population_size(dimension),
+            greedy: true,
+            generations: 100 + 100 * dimension,
+            patience: 40,
+            tolerance: 1e-3,
+            evaluations,
+            deadline,
+        }
     }
+}
+
+/// What stopped a search before it converged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stop {
+    /// The work budget ([`Settings::evaluations`]) was spent.
+    Budget,
+    /// The time limit ([`Settings::deadline`]) passed.
+    TimeLimit,
 }
 
 /// The result of a search.
@@ -324,12 +351,12 @@ pub struct Searched {
     pub population: Vec<Vec<f64>>,
     pub generations: usize,
     pub evaluations: usize,
-    /// True when the search stopped at the deadline.
-    pub out_of_time: bool,
+    /// What stopped the search, where it did not converge.
+    pub stopped: Option<Stop>,
 }
 
 /// Population size for `dimension` variables.
-fn population_size(dimension: usize) -> usize {
+pub fn population_size(dimension: usize) -> usize {
     (10 * dimension).clamp(20, 80)
 }
 
@@ -338,7 +365,7 @@ fn population_size(dimension: usize) -> usize {
 pub fn search(problem: &Problem, start: &[Vec<f64>], settings: &Settings) -> Searched {
     let d = problem.structure.dimension();
     let mut rng = StdRng::seed_from_u64(settings.seed);
-    let n = if d == 0 { 1 } else { population_size(d) };
+    let n = if d == 0 { 1 } else { settings.population.max(4) };
     let mut population: Vec<Vec<f64>> = start.iter().take(n).cloned().collect();
     while population.len() < n {
         population.push((0..d).map(|_| rng.random::<f64>()).collect());
@@ -348,15 +375,20 @@ pub fn search(problem: &Problem, start: &[Vec<f64>], settings: &Settings) -> Sea
     let best_of =
         |scores: &[Score]| (0..scores.len()).min_by(|&a, &b| scores[a].order(&scores[b])).expect("a population");
     let mut history = vec![scores[best_of(&scores)]];
-    let (mut generations, mut out_of_time) = (0, false);
+    let (mut generations, mut stopped) = (0, None);
     while d > 0 && generations < settings.generations && !stalled(&history, settings) {
+        if evaluations + n > settings.evaluations {
+            stopped = Some(Stop::Budget);
+            break;
+        }
         if settings.deadline.is_some_and(|t| Instant::now() > t) {
-            out_of_time = true;
+            stopped = Some(Stop::TimeLimit);
             break;
         }
         let best = population[best_of(&scores)].clone();
         let f = 0.5 + 0.4 * rng.random::<f64>();
-        let trials: Vec<Vec<f64>> = (0..n).map(|i| trial(&population, i, &best, f, &mut rng)).collect();
+        let trials: Vec<Vec<f64>> =
+            (0..n).map(|i| trial(&population, i, settings.greedy.then_some(&best[..]), f, &mut rng)).collect();
         let trial_scores: Vec<Score> = trials.par_iter().map(|u| problem.score(u)).collect();
         evaluations += n;
         for (i, (t, s)) in trials.into_iter().zip(trial_scores).enumerate() {
@@ -372,7 +404,7 @@ pub fn search(problem: &Problem, start: &[Vec<f64>], settings: &Settings) -> Sea
     order.sort_by(|&a, &b| scores[a].order(&scores[b]));
     let best = population[order[0]].clone();
     let population = order.iter().map(|&i| population[i].clone()).collect();
-    Searched { best, score: scores[order[0]], population, generations, evaluations, out_of_time }
+    Searched { best, score: scores[order[0]], population, generations, evaluations, stopped }
 }
 
 /// True when the best score has stopped improving (see [`Settings::patience`]).
@@ -387,9 +419,10 @@ fn stalled(history: &[Score], s: &Settings) -> bool {
     }
 }
 
-/// DE/current-to-best/1/bin: `x_i + f (best - x_i) + f (x_r1 - x_r2)`, crossed over with `x_i`
-/// at rate 0.9 (at least one coordinate from the mutant), reflected into the unit box.
-fn trial(population: &[Vec<f64>], i: usize, best: &[f64], f: f64, rng: &mut StdRng) -> Vec<f64> {
+/// DE/current-to-best/1/bin, `x_i + f (best - x_i) + f (x_r1 - x_r2)`, with `best`; without,
+/// DE/rand/1/bin, `x_r0 + f (x_r1 - x_r2)`. Crossed over with `x_i` at rate 0.9 (at least one
+/// coordinate from the mutant), reflected into the unit box.
+fn trial(population: &[Vec<f64>], i: usize, best: Option<&[f64]>, f: f64, rng: &mut StdRng) -> Vec<f64> {
     let n = population.len();
     let (r1, r2) = loop {
         let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
@@ -397,13 +430,27 @@ fn trial(population: &[Vec<f64>], i: usize, best: &[f64], f: f64, rng: &mut StdR
             break (a, b);
         }
     };
+    // The base of DE/rand/1, drawn only for it (the greedy draws stay those of every release).
+    let r0 = match best {
+        Some(_) => i,
+        None => loop {
+            let c = rng.random_range(0..n);
+            if c != i && c != r1 && c != r2 {
+                break c;
+            }
+        },
+    };
     let x = &population[i];
     let forced = rng.random_range(0..x.len());
     (0..x.len())
         .map(|j| {
             let cross = j == forced || rng.random::<f64>() < 0.9;
-            let v =
-                if cross { x[j] + f * (best[j] - x[j]) + f * (population[r1][j] - population[r2][j]) } else { x[j] };
+            let step = f * (population[r1][j] - population[r2][j]);
+            let v = match best {
+                _ if !cross => x[j],
+                Some(best) => x[j] + f * (best[j] - x[j]) + step,
+                None => population[r0][j] + step,
+            };
             reflect(v)
         })
         .collect()

@@ -1,0 +1,129 @@
+"""The design engine on the plant zoo: `qft plant --zoo N --seed S` boxes (small to large
+actuators, tight to wide spreads, models/src/plant/zoo.rs), each designed with `qft design
+--json` and every design re-checked by the independent numpy reference (tests/python/
+numpy_analysis.py, the full 3^10 grid and 2000 dense frequencies). Prints one row per box (size,
+spread, structure, cost over the paper-scaled reference, time, numpy verdict) and the summary:
+the success rate over the boxes not proven spec-infeasible, the costs, the times, and every
+failure with its outcome.
+
+    python bench/zoo.py [--n 50] [--seed 1] [--budget EVALUATIONS] [--jobs 1] [--out DIR]
+
+Needs the release build (`cargo build --release -p exporter`) and numpy (the .venv of
+scripts/test). Takes about 30 s to a minute per box on 2 cores.
+"""
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+QFT = ROOT / "target" / "release" / "qft"
+sys.path.insert(0, str(ROOT / "tests" / "python"))
+
+import numpy_analysis as na  # noqa: E402
+
+
+def numpy_verdict(design_file, plant_file, m):
+    """The numpy reference's check of a written design: None when it meets every spec, else why."""
+    ref = na.analyze(plant=na.load_plant(str(plant_file)), design=na.load_design(str(design_file)), dense=2000)
+    misses = []
+    if any(s > a for s, a in zip(ref["spread_db"], ref["allowed_db"])):
+        misses.append("tracking spread")
+    if any(hi > u for hi, u in zip(ref["pf_max_db"], ref["bu_db"])) or any(
+        lo < b for lo, b in zip(ref["pf_min_db"], ref["bl_db"])
+    ):
+        misses.append("|F T| outside [Bl, Bu]")
+    if ref["worst_m"] > m:
+        misses.append(f"worst |T| {ref['worst_m']:.4f} > {m}")
+    if ref["unstable"]:
+        misses.append(f"{ref['unstable']} unstable")
+    return ("; ".join(misses) or None), ref["worst_m"]
+
+
+def design_one(entry, folder, args):
+    plant = folder / entry["file"]
+    out = folder / (plant.stem + ".design.json")
+    command = [str(QFT), "design", "--json", "--plant", str(plant), "--out", str(out), "--seed", str(args.seed)]
+    if args.budget:
+        command += ["--budget", str(args.budget)]
+    if args.jobs > 1:
+        command += ["--threads", "1"]
+    start = time.perf_counter()
+    p = subprocess.run(command, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    row = {**entry, "wall": wall, "status": p.returncode}
+    try:
+        answer = json.loads(p.stdout)
+    except json.JSONDecodeError:
+        row["outcome"] = {"kind": "crash", "message": p.stderr.strip()[-300:]}
+        return row
+    if p.returncode == 0:
+        row["structure"], row["cost"] = answer["structure"], answer["cost"]
+        row["reference"] = answer["reference_cost"]
+        row["evaluations"] = answer["evaluations"]
+        row["numpy"], row["worst_m"] = numpy_verdict(out, plant, answer["analysis"]["m_bound"])
+    else:
+        row["outcome"] = answer["error"]
+    return row
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--budget", type=int, default=0, help="qft design --budget (default: its own)")
+    parser.add_argument("--jobs", type=int, default=1, help="boxes designed at once (each on one thread)")
+    parser.add_argument("--out", type=Path, help="keep the plant files and designs here")
+    args = parser.parse_args()
+    folder = args.out or Path(tempfile.mkdtemp(prefix="qft-zoo-"))
+    subprocess.run([str(QFT), "plant", "--zoo", str(args.n), "--seed", str(args.seed), "--out", str(folder)], check=True)
+    entries = json.loads((folder / "zoo.json").read_text())
+    print(f"qft design on {args.n} zoo boxes (seed {args.seed}), each re-checked by numpy on 3^10 plants x 2000 frequencies")
+    print("| box | size | spread | structure | cost V/N | cost / reference | evaluations | time s | numpy |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    rows = []
+    with ThreadPoolExecutor(args.jobs) as pool:
+        for row in pool.map(lambda e: design_one(e, folder, args), entries):
+            rows.append(row)
+            name = Path(row["file"]).stem
+            if "cost" in row:
+                verdict = "verified" if row["numpy"] is None else f"FAILS: {row['numpy']}"
+                print(
+                    f"| {name} | {row['size']:.2f} | {row['spread']:.2f} | {row['structure']} | {row['cost']:.3e} "
+                    f"| {row['cost'] / row['reference']:.2f} | {row['evaluations']} | {row['wall']:.1f} | {verdict} |",
+                    flush=True,
+                )
+            else:
+                kind = row["outcome"].get("kind")
+                print(f"| {name} | {row['size']:.2f} | {row['spread']:.2f} | {kind} | | | | {row['wall']:.1f} | |", flush=True)
+    summarize(rows)
+    print(f"plant files and designs in {folder}")
+
+
+def summarize(rows):
+    infeasible = [r for r in rows if r.get("outcome", {}).get("kind") in ("spec_infeasible", "empty_bound")]
+    designed = [r for r in rows if "cost" in r]
+    verified = [r for r in designed if r["numpy"] is None]
+    others = len(rows) - len(infeasible)
+    ratios = sorted(r["cost"] / r["reference"] for r in verified)
+    walls = sorted(r["wall"] for r in rows)
+    print()
+    print(f"boxes: {len(rows)}; proven spec-infeasible: {len(infeasible)}; of the other {others}: "
+          f"{len(verified)} designed and verified ({100 * len(verified) / max(others, 1):.1f} %)")
+    if ratios:
+        print(f"cost / paper-scaled reference: median {ratios[len(ratios) // 2]:.2f}, "
+              f"90th percentile {ratios[int(0.9 * (len(ratios) - 1))]:.2f}, worst {ratios[-1]:.2f}")
+    print(f"time per box s: median {walls[len(walls) // 2]:.1f}, worst {walls[-1]:.1f}")
+    for r in rows:
+        if "cost" not in r or r["numpy"] is not None:
+            what = r.get("outcome", {}).get("message") or f"numpy: {r['numpy']}"
+            print(f"- {Path(r['file']).stem} (size {r['size']:.2f}, spread {r['spread']:.2f}): {what}")
+
+
+if __name__ == "__main__":
+    main()
