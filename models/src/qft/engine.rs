@@ -536,7 +536,9 @@ impl<'a> Run<'a> {
                 structure.extend(t.structure, &values, search_range(self.specs))
             });
             let ceiling = best.as_ref().map_or(f64::INFINITY, |b| (1.0 - RICHER_GAIN) * b.cost);
-            let found = self.attempt(structure, 0, before.into_iter().collect(), ceiling, share)?;
+            // A larger reserve than the design's asks more of the loop: it cannot be cheaper.
+            let reserves = best.as_ref().map_or(RESERVE_STEPS.len(), |b| reserve_steps_to(b.reserve, self.o));
+            let found = self.attempt(structure, 0, before.into_iter().collect(), ceiling, share, reserves)?;
             match (found, &best) {
                 (Some(o), Some(b)) if o.cost < (1.0 - RICHER_GAIN) * b.cost => best = Some(o),
                 (Some(_), Some(_)) | (None, Some(_)) => break,
@@ -572,7 +574,7 @@ impl<'a> Run<'a> {
         let restart = t.searches;
         let starts = t.closest.iter().filter(|_| restart % 2 == 0).map(|c| c.values.clone()).collect();
         let share = self.work.remaining();
-        match self.attempt(structure, restart, starts, f64::INFINITY, share)? {
+        match self.attempt(structure, restart, starts, f64::INFINITY, share, RESERVE_STEPS.len())? {
             Some(o) => self.climb(structures, i + 1, Some(o)),
             None => Ok(None),
         }
@@ -599,8 +601,8 @@ impl<'a> Run<'a> {
                 } else {
                     t.closest.iter().map(|c| c.values.clone()).filter(|v| !v.is_empty()).collect()
                 };
-                let share = self.work.remaining();
-                if let Some(o) = self.attempt(structure, restart, starts, 0.99 * best.cost, share)? {
+                let (share, reserves) = (self.work.remaining(), reserve_steps_to(best.reserve, self.o));
+                if let Some(o) = self.attempt(structure, restart, starts, 0.99 * best.cost, share, reserves)? {
                     best = o;
                 }
             }
@@ -628,7 +630,8 @@ impl<'a> Run<'a> {
     /// Search `restart` of `structure` (0 is the first), with the reserves of [`RESERVE_STEPS`]
     /// while the prefilter does not fit, its population started from the values `starts`. The
     /// design, if it costs less than `ceiling`, or `None` with the structure's closest candidate
-    /// updated; its searches stop after `share` evaluations.
+    /// updated; its searches stop after `share` evaluations, and it tries the first `reserves`
+    /// reserves of [`RESERVE_STEPS`] at most.
     fn attempt(
         &mut self,
         structure: &'static Structure,
@@ -636,12 +639,13 @@ impl<'a> Run<'a> {
         starts: Vec<Vec<f64>>,
         ceiling: f64,
         share: usize,
+        reserves: usize,
     ) -> Result<Option<Outcome>, QftDesignError> {
         let until = self.work.used + share;
         let index = LIBRARY.iter().position(|s| std::ptr::eq(s, structure)).unwrap_or(LIBRARY.len());
         let seed = restart_seed(self.o.seed, index, restart);
         self.tried(structure).searches += 1;
-        for (i, factor) in RESERVE_STEPS.into_iter().enumerate() {
+        for (i, factor) in RESERVE_STEPS.into_iter().enumerate().take(reserves) {
             let reserve = self.o.reserve * factor;
             let (setup, point_bounds, specs, o) = (&self.setup, &self.point_bounds, self.specs, self.o);
             let time = &mut self.time;
@@ -654,12 +658,14 @@ impl<'a> Run<'a> {
             // Restarts afresh (odd ones, see `Run::restart`) explore: DE/rand/1.
             let (population, greedy) = (restart.min(2) + 1, restart % 2 == 0);
             let attempt = Attempt { structure, reserve, seed, population, greedy, starts: &starts, ceiling, until };
-            let result = match bounds.clone() {
+            // The bounds a dense check adds stay: they hold for every controller, so the searches
+            // after it see them at once.
+            let result = match bounds {
                 Ok(bounds) => {
                     design_with_reserve(setup, bounds, specs, o, &attempt, &mut self.work, time, &mut self.generations)
                 }
-                Err(Failure::Shaping(c)) => Err(Failure::Shaping(Closest { structure: structure.name, ..c })),
-                Err(e) => Err(e),
+                Err(Failure::Shaping(c)) => Err(Failure::Shaping(Closest { structure: structure.name, ..c.clone() })),
+                Err(e) => Err(e.clone()),
             };
             match result {
                 Ok(outcome) => {
@@ -685,6 +691,11 @@ impl<'a> Run<'a> {
         }
         Ok(None)
     }
+}
+
+/// The number of [`RESERVE_STEPS`] up to and including the reserve `reserve` (of a design).
+fn reserve_steps_to(reserve: f64, o: &Options) -> usize {
+    RESERVE_STEPS.iter().position(|&f| o.reserve * f >= reserve).map_or(RESERVE_STEPS.len(), |i| i + 1)
 }
 
 /// Start points around the values `x` of `structure`: `x` itself and points whose unit
@@ -879,12 +890,13 @@ fn tracking_bound(t: &Template, specs: &Specs, o: &Options, reserve: f64) -> Res
     }
 }
 
-/// [`design`] with one structure and one reserve from the bounds of that reserve, adding the time
-/// of each stage to `time`, the evaluations to `work` and the generations to `generations`.
+/// [`design`] with one structure and one reserve from the bounds of that reserve (extended with
+/// those its dense check adds), adding the time of each stage to `time`, the evaluations to
+/// `work` and the generations to `generations`.
 #[allow(clippy::too_many_arguments)]
 fn design_with_reserve(
     setup: &Setup,
-    mut bounds: Vec<Bound>,
+    bounds: &mut Vec<Bound>,
     specs: &Specs,
     o: &Options,
     attempt: &Attempt,
@@ -950,7 +962,9 @@ fn design_with_reserve(
         // An unstable plant the bounds did not see joins the stability witnesses (see
         // `search`); the nominal is one already, so its instability is a frequency's to correct.
         if full.unstable > 0 {
+            let clock = Instant::now();
             let unstable = plants.par_iter().position_first(|p| !p.tf().feedback_is_stable(&controller));
+            time.verify += clock.elapsed().as_secs_f64();
             if let Some(i) = unstable.filter(|&i| plants[i] != *nominal && !witnesses.contains(&i)) {
                 witnesses.push(i);
                 continue;
@@ -972,10 +986,11 @@ fn design_with_reserve(
     let clock = Instant::now();
     // A loop whose closed-loop gains leave the prefilter no fit fails this attempt alone: a
     // larger reserve may leave a wider band.
-    let fit = fit_bands(&first, &dense_tracking, o.prefilter_order).map_err(|e| {
+    let fit = fit_bands(&first, &dense_tracking, o.prefilter_order);
+    time.prefilter += clock.elapsed().as_secs_f64();
+    let fit = fit.map_err(|e| {
         if matches!(e, QftDesignError::PrefilterInfeasible { .. }) { Failure::Prefilter(e) } else { e.into() }
     })?;
-    time.prefilter += clock.elapsed().as_secs_f64();
 
     let clock = Instant::now();
     let result = Design { controller, prefilter: fit.prefilter.clone(), specs: specs.clone() };
