@@ -7,6 +7,7 @@ the success rate over the boxes not proven spec-infeasible, the costs, the times
 failure with its outcome.
 
     python bench/zoo.py [--n 50] [--seed 1] [--budget EVALUATIONS] [--jobs 1] [--out DIR]
+    python bench/zoo.py --benchmark [--seeds 5]   # the default and every plants/ file, seeds 0..4
 
 Needs the release build (`cargo build --release -p exporter`) and numpy (the .venv of
 scripts/test). Takes about 30 s to a minute per box on 2 cores.
@@ -30,7 +31,8 @@ import numpy_analysis as na  # noqa: E402
 
 def numpy_verdict(design_file, plant_file, m):
     """The numpy reference's check of a written design: None when it meets every spec, else why."""
-    ref = na.analyze(plant=na.load_plant(str(plant_file)), design=na.load_design(str(design_file)), dense=2000)
+    plant = na.load_plant(str(plant_file)) if plant_file else None
+    ref = na.analyze(plant=plant, design=na.load_design(str(design_file)), dense=2000)
     misses = []
     if any(s > a for s, a in zip(ref["spread_db"], ref["allowed_db"])):
         misses.append("tracking spread")
@@ -46,9 +48,12 @@ def numpy_verdict(design_file, plant_file, m):
 
 
 def design_one(entry, folder, args):
-    plant = folder / entry["file"]
-    out = folder / (plant.stem + ".design.json")
-    command = [str(QFT), "design", "--json", "--plant", str(plant), "--out", str(out), "--seed", str(args.seed)]
+    plant = folder / entry["file"] if entry["file"] else None
+    name = f"{plant.stem if plant else 'default'}-seed{entry['seed']}"
+    out = folder / (name + ".design.json")
+    command = [str(QFT), "design", "--json", "--out", str(out), "--seed", str(entry["seed"])]
+    if plant:
+        command += ["--plant", str(plant)]
     if args.budget:
         command += ["--budget", str(args.budget)]
     if args.jobs > 1:
@@ -56,7 +61,7 @@ def design_one(entry, folder, args):
     start = time.perf_counter()
     p = subprocess.run(command, capture_output=True, text=True)
     wall = time.perf_counter() - start
-    row = {**entry, "wall": wall, "status": p.returncode}
+    row = {**entry, "name": name, "wall": wall, "status": p.returncode}
     try:
         answer = json.loads(p.stdout)
     except json.JSONDecodeError:
@@ -67,6 +72,7 @@ def design_one(entry, folder, args):
         row["reference"] = answer["reference_cost"]
         row["evaluations"] = answer["evaluations"]
         row["numpy"], row["worst_m"] = numpy_verdict(out, plant, answer["analysis"]["m_bound"])
+        row["tried"] = ", ".join(f"{t['structure']} {t['cost']:.3e}" for t in answer["tried"] if t["cost"])
     else:
         row["outcome"] = answer["error"]
     return row
@@ -79,23 +85,35 @@ def main():
     parser.add_argument("--budget", type=int, default=0, help="qft design --budget (default: its own)")
     parser.add_argument("--jobs", type=int, default=1, help="boxes designed at once (each on one thread)")
     parser.add_argument("--out", type=Path, help="keep the plant files and designs here")
+    parser.add_argument("--benchmark", action="store_true", help="the default and plants/*.toml instead of the zoo")
+    parser.add_argument("--seeds", type=int, default=5, help="with --benchmark: seeds 0 .. SEEDS-1 of each plant")
     args = parser.parse_args()
     folder = args.out or Path(tempfile.mkdtemp(prefix="qft-zoo-"))
-    subprocess.run([str(QFT), "plant", "--zoo", str(args.n), "--seed", str(args.seed), "--out", str(folder)], check=True)
-    entries = json.loads((folder / "zoo.json").read_text())
-    print(f"qft design on {args.n} zoo boxes (seed {args.seed}), each re-checked by numpy on 3^10 plants x 2000 frequencies")
-    print("| box | size | spread | structure | cost V/N | cost / reference | evaluations | time s | numpy |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    if args.benchmark:
+        files = [None, *sorted((ROOT / "plants").glob("*.toml"))]
+        entries = [{"file": f, "size": 1.0, "spread": 1.0, "seed": s} for f in files for s in range(args.seeds)]
+        what = f"the default and {len(files) - 1} benchmark plants, seeds 0 to {args.seeds - 1}"
+    else:
+        command = [str(QFT), "plant", "--zoo", str(args.n), "--seed", str(args.seed), "--out", str(folder)]
+        subprocess.run(command, check=True)
+        entries = [{**e, "seed": 0} for e in json.loads((folder / "zoo.json").read_text())]
+        what = f"{args.n} zoo boxes (seed {args.seed})"
+    folder.mkdir(parents=True, exist_ok=True)
+    print(f"qft design on {what}, each design re-checked by numpy on 3^10 plants x 2000 frequencies")
+    extra = (" structures with a design and their cost |", "---|") if args.benchmark else ("", "")
+    print("| box | size | spread | structure | cost V/N | cost / reference | evaluations | time s | numpy |" + extra[0])
+    print("|---|---|---|---|---|---|---|---|---|" + extra[1])
     rows = []
     with ThreadPoolExecutor(args.jobs) as pool:
         for row in pool.map(lambda e: design_one(e, folder, args), entries):
             rows.append(row)
-            name = Path(row["file"]).stem
+            name = row["name"]
             if "cost" in row:
                 verdict = "verified" if row["numpy"] is None else f"FAILS: {row['numpy']}"
                 print(
                     f"| {name} | {row['size']:.2f} | {row['spread']:.2f} | {row['structure']} | {row['cost']:.3e} "
-                    f"| {row['cost'] / row['reference']:.2f} | {row['evaluations']} | {row['wall']:.1f} | {verdict} |",
+                    f"| {row['cost'] / row['reference']:.3g} | {row['evaluations']} | {row['wall']:.1f} | {verdict} |"
+                    + (f" {row['tried']} |" if args.benchmark else ""),
                     flush=True,
                 )
             else:
@@ -122,7 +140,7 @@ def summarize(rows):
     for r in rows:
         if "cost" not in r or r["numpy"] is not None:
             what = r.get("outcome", {}).get("message") or f"numpy: {r['numpy']}"
-            print(f"- {Path(r['file']).stem} (size {r['size']:.2f}, spread {r['spread']:.2f}): {what}")
+            print(f"- {r['name']} (size {r['size']:.2f}, spread {r['spread']:.2f}): {what}")
 
 
 if __name__ == "__main__":

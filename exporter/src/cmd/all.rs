@@ -85,8 +85,8 @@ fn build(prepared: &Prepared, given: Option<Design>, dir: &Path) -> Result<bool,
                     outcome.cost,
                     models::qft::engine::cost(&Design::paper().controller, &outcome.design.specs)
                 );
-                let origin = Some(super::design::origin(&outcome));
-                (outcome.design, origin)
+                let text = super::design::origin(&outcome);
+                (outcome.design, Some(crate::write::report::Origin { text, analysis: outcome.analysis }))
             }
             Err(why) => {
                 eprintln!("qft: no design meets the specs: {why}");

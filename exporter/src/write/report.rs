@@ -38,16 +38,33 @@ pub struct ReportData<'a> {
     pub origin: Option<String>,
 }
 
+/// The analysis the report shows: the full 3^10 grid, 2000 dense frequencies.
+const REPORT_PLANTS: usize = 59049;
+const REPORT_DENSE: usize = 2000;
+
+/// How the report was made: the design, and the design stage's own account where it made it.
+pub struct Origin {
+    /// The structure the engine chose and what it tried ([`crate::cmd::design::origin`]).
+    pub text: String,
+    /// The engine's final analysis of the design; the report shows it where it is of the report's
+    /// grid (3^10 plants, 2000 dense frequencies) rather than analysing the design again.
+    pub analysis: Analysis,
+}
+
 impl<'a> ReportData<'a> {
-    /// Analyses `design` over the full 3^10 grid of `uncertainty`.
+    /// The report of `design` on the full 3^10 grid of `uncertainty`: the analysis of `origin`
+    /// where it is of that grid, otherwise analysed here.
     pub fn new(
         design: &'a Design,
         uncertainty: &'a UncertaintyBox,
         failure: Option<String>,
-        origin: Option<String>,
+        origin: Option<Origin>,
     ) -> ReportData<'a> {
-        let plants = grid(uncertainty, &Param::ALL, 3).expect("3 points is a valid grid");
-        let analysis = analyze(&plants, &uncertainty.nominal(), design, &dense_grid(2000));
+        let (origin, given) = origin.map_or((None, None), |o| (Some(o.text), Some(o.analysis)));
+        let analysis = given.filter(|a| a.plants == REPORT_PLANTS && a.dense == REPORT_DENSE).unwrap_or_else(|| {
+            let plants = grid(uncertainty, &Param::ALL, 3).expect("3 points is a valid grid");
+            analyze(&plants, &uncertainty.nominal(), design, &dense_grid(REPORT_DENSE))
+        });
         let five = Param::parse_list("ke,Ks,Kp,C,d").expect("known names");
         let shown = grid(uncertainty, &five, 3).expect("3 points is a valid grid");
         ReportData { design, uncertainty, analysis, shown, failure, origin }
@@ -404,7 +421,7 @@ pub fn write_report(
     design: &Design,
     uncertainty: &UncertaintyBox,
     failure: Option<String>,
-    origin: Option<String>,
+    origin: Option<Origin>,
     reproduction_json: &serde_json::Value,
     out: &Path,
 ) -> Result<PathBuf, WriteError> {
@@ -412,4 +429,27 @@ pub fn write_report(
     let path = out.join("report.html");
     write_atomic(&path, |w| w.write_all(html.as_bytes()))?;
     Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_report_shows_the_design_stages_analysis_of_its_grid_and_analyses_only_otherwise() {
+        let (design, uncertainty) = (Design::paper(), UncertaintyBox::paper());
+        let own = ReportData::new(&design, &uncertainty, None, None).analysis;
+        assert_eq!((own.plants, own.dense), (REPORT_PLANTS, REPORT_DENSE));
+        // The design stage's analysis is taken as it is: marked, the mark shows.
+        let marked = Analysis { worst_m: 9.99, ..own.clone() };
+        let origin = Origin { text: "engine".into(), analysis: marked.clone() };
+        let shown = ReportData::new(&design, &uncertainty, None, Some(origin));
+        assert_eq!(shown.analysis, marked);
+        assert_eq!(shown.origin.as_deref(), Some("engine"));
+        // One of another grid (a design made with --grid 2) is not the report's: analysed again.
+        let plants = grid(&uncertainty, &Param::ALL, 2).unwrap();
+        let coarse = analyze(&plants, &uncertainty.nominal(), &design, &dense_grid(REPORT_DENSE));
+        let origin = Origin { text: "engine".into(), analysis: coarse };
+        assert_eq!(ReportData::new(&design, &uncertainty, None, Some(origin)).analysis, own);
+    }
 }
