@@ -189,7 +189,7 @@ def test_fuzzed_bodies_never_bring_the_server_down(server):
     seen = set()
     for _ in range(300):
         route = rng.choice(["/api/loop", "/api/analyze", "/api/response", "/api/design"])
-        raw = mutate(text if route != "/api/design" else '{"structure": "pdd2", "seed": 1, "budget": 0.5}', rng)
+        raw = mutate(text if route != "/api/design" else '{"structure": "pdd2", "seed": 1, "budget": 5000}', rng)
         status, answer = server.request(route, raw=raw)
         assert status in (200, 400, 413, 422), (route, raw[:120], status, answer)
         if status != 200:

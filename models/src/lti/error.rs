@@ -20,6 +20,11 @@ pub enum LtiError {
     /// A state vector of the wrong length was given to a simulation.
     #[error("state has {found} components; this system has {expected}")]
     WrongStateLength { expected: usize, found: usize },
+    /// The roots of a polynomial could not be computed: its companion matrix overflows (the
+    /// leading coefficient is tiny beside the others) or its eigenvalue iteration does not
+    /// converge within the limit.
+    #[error("the roots of a degree-{degree} polynomial could not be computed: its coefficients span too wide a range")]
+    NoRoots { degree: usize },
     /// A time step or sample time that must be positive is not.
     #[error("{what} must be a positive finite number of seconds, got {value}")]
     BadTimeStep { what: String, value: f64 },

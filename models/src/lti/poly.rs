@@ -7,6 +7,10 @@ use num_complex::Complex64;
 
 use crate::lti::LtiError;
 
+/// Eigenvalue sweeps allowed per root in [`Poly::roots`] (the QR iteration needs a few per
+/// root on any polynomial a design holds).
+pub const ROOT_ITERATIONS: usize = 200;
+
 /// A real polynomial; `coeffs[0]` multiplies the highest power of `s`.
 ///
 /// Leading zeros are removed on construction, so the degree is `coeffs.len() - 1`; the zero
@@ -102,7 +106,9 @@ impl Poly {
         Poly::new(self.coeffs.iter().map(|c| c * k).collect::<Vec<_>>())
     }
 
-    /// All roots, as the eigenvalues of the companion matrix (what numpy's `roots` does).
+    /// All roots, as the eigenvalues of the companion matrix (what numpy's `roots` does). A
+    /// companion matrix that overflows, or an eigenvalue iteration that does not converge in
+    /// [`ROOT_ITERATIONS`] sweeps per root, is [`LtiError::NoRoots`], never an endless loop.
     pub fn roots(&self) -> Result<Vec<Complex64>, LtiError> {
         self.check_finite("polynomial")?;
         let n = self.degree();
@@ -117,7 +123,12 @@ impl Poly {
         for i in 1..n {
             companion[(i, i - 1)] = 1.0;
         }
-        Ok(companion.complex_eigenvalues().iter().copied().collect())
+        if companion.iter().any(|c| !c.is_finite()) {
+            return Err(LtiError::NoRoots { degree: n });
+        }
+        let schur = nalgebra::linalg::Schur::try_new(companion, f64::EPSILON, ROOT_ITERATIONS * n)
+            .ok_or(LtiError::NoRoots { degree: n })?;
+        Ok(schur.complex_eigenvalues().iter().copied().collect())
     }
 
     /// Refines approximate roots in place by the Aberth-Ehrlich iteration (Newton's method on

@@ -1185,6 +1185,28 @@ mod tests {
     }
 
     #[test]
+    fn restarts_give_the_same_outcome_on_any_thread_count() {
+        // No PDD2 meets M = 1.0: the restarts fill the budget, each from its own seed, and the
+        // closest candidate they end with is the same on one thread and on three.
+        let specs = Specs { m: 1.0, ..Specs::paper() };
+        let o = Options { structure: Choice::One(Structure::by_name("pdd2").unwrap()), budget: 12_000, ..Options::default() };
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            match pool.install(|| design(&UncertaintyBox::paper(), &specs, &o)) {
+                Err(QftDesignError::NotFound { seconds: _, structures, best, frequency, bound, violation_db, evaluations, budget, stopped }) => {
+                    (structures, best, frequency, bound, violation_db, evaluations, budget, stopped)
+                }
+                other => panic!("{other:?}"),
+            }
+        };
+        let one = on(1);
+        assert!(one.5 >= 12_000 - MIN_SEARCH, "the restarts spent the budget: {one:?}");
+        assert_eq!(one, on(3));
+        assert_ne!(restart_seed(0, 1, 1), restart_seed(0, 1, 2));
+        assert_eq!(restart_seed(7, 3, 0), 7);
+    }
+
+    #[test]
     fn a_zero_allowed_spread_is_reported_at_the_first_design_frequency_not_as_a_search_failure() {
         // Bu = Bl: the plants' spread of |T| would have to vanish, which no loop gain gives.
         let paper = Specs::paper();

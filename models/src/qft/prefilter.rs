@@ -24,6 +24,7 @@
 use microlp::{ComparisonOp, OptimizationDirection, Problem};
 use num_complex::Complex64;
 
+use crate::lti::LtiError;
 use crate::lti::poly::Poly;
 use crate::lti::tf::{Tf, db};
 use crate::qft::QftDesignError;
@@ -117,18 +118,19 @@ fn solve_lp(
     Some((a.iter().map(|&v| solution.var_value(v)).collect(), b.iter().map(|&v| solution.var_value(v)).collect()))
 }
 
-/// A real root of `p(x)` (ascending coefficients `1, c1, .., cn`) on `x >= 0`, if any.
-fn nonnegative_root(c: &[f64]) -> Option<f64> {
+/// A real root of `p(x)` (ascending coefficients `1, c1, .., cn`) on `x >= 0`, if any; an
+/// error where its roots cannot be computed.
+fn nonnegative_root(c: &[f64]) -> Result<Option<f64>, LtiError> {
     let desc: Vec<f64> = c.iter().rev().copied().chain([1.0]).collect();
-    let roots = Poly::new(desc).roots().ok()?;
-    roots.iter().find(|r| r.re >= 0.0 && r.im.abs() <= 1e-9 * r.norm().max(1.0)).map(|r| r.re)
+    let roots = Poly::new(desc).roots()?;
+    Ok(roots.iter().find(|r| r.re >= 0.0 && r.im.abs() <= 1e-9 * r.norm().max(1.0)).map(|r| r.re))
 }
 
 /// The stable minimum-phase factor of `1 + c1 x + ... + cn x^n` at `x = -(s/ws)^2`, as a
 /// polynomial in `s` with value 1 at `s = 0`.
-fn spectral_factor(c: &[f64], ws: f64) -> Poly {
+fn spectral_factor(c: &[f64], ws: f64) -> Result<Poly, LtiError> {
     let desc: Vec<f64> = c.iter().rev().copied().chain([1.0]).collect();
-    let x_roots = Poly::new(desc).roots().expect("finite LP coefficients");
+    let x_roots = Poly::new(desc).roots()?;
     // s^2 = -x ws^2: of the two square roots keep the one in the left half plane.
     let s_roots: Vec<Complex64> = x_roots
         .iter()
@@ -139,7 +141,7 @@ fn spectral_factor(c: &[f64], ws: f64) -> Poly {
         .collect();
     // prod (1 - s/z) = prod(-1/z) prod (s - z), real for conjugate pairs.
     let scale: Complex64 = s_roots.iter().map(|z| -1.0 / z).product();
-    Poly::from_roots(&s_roots).scale(scale.re)
+    Ok(Poly::from_roots(&s_roots).scale(scale.re))
 }
 
 /// A fitted prefilter.
@@ -173,10 +175,18 @@ pub fn fit(design: &[Band], dense: &[Band], order: usize, max_order: usize) -> R
                 .collect();
         for _ in 0..8 {
             let Some((a, b)) = solve_lp(design, dense, n, ws, &positive_x) else { break };
-            match nonnegative_root(&a).or_else(|| nonnegative_root(&b)) {
+            // An LP solution whose polynomials have no computable roots serves no prefilter of
+            // this order: the next order is tried.
+            let root = match nonnegative_root(&a) {
+                Ok(None) => nonnegative_root(&b),
+                other => other,
+            };
+            let Ok(root) = root else { break };
+            match root {
                 Some(x) => positive_x.push(x.max(1e-12)),
                 None => {
-                    let prefilter = Tf { num: spectral_factor(&a, ws), den: spectral_factor(&b, ws) };
+                    let (Ok(num), Ok(den)) = (spectral_factor(&a, ws), spectral_factor(&b, ws)) else { break };
+                    let prefilter = Tf { num, den };
                     let target_error = design
                         .iter()
                         .map(|band| {
@@ -210,8 +220,8 @@ mod tests {
     fn spectral_factor_of_a_known_filter() {
         // |F|^2 of F = (s/10 + 1)/((s/2)^2 + s/2 + 1) with ws = 1: A = 1 + x/100,
         // B = |1 - w^2/4 + j w/2|^2 = 1 - x/4 + x^2/16 (x = w^2).
-        let num = spectral_factor(&[0.01], 1.0);
-        let den = spectral_factor(&[-0.25, 1.0 / 16.0], 1.0);
+        let num = spectral_factor(&[0.01], 1.0).unwrap();
+        let den = spectral_factor(&[-0.25, 1.0 / 16.0], 1.0).unwrap();
         for (got, want) in num.coeffs().iter().zip([0.1, 1.0]) {
             assert!((got - want).abs() < 1e-12, "{:?}", num.coeffs());
         }
