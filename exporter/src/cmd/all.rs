@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(
         long = "design",
         value_name = "FILE.json",
-        conflicts_with_all = ["specs", "m", "ms", "structure", "budget", "seed", "order"]
+        conflicts_with_all = ["specs", "m", "ms", "structure", "budget", "time_limit", "seed", "order"]
     )]
     given: Option<PathBuf>,
     /// Output folder, created if missing.

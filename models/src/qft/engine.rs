@@ -25,11 +25,14 @@
 //!    tracking grid; a design that misses any spec is an error, never a result.
 //!
 //! Each structure of the library ([`crate::qft::structures::LIBRARY`], simplest first) is tried
-//! in turn within the time budget, first with the smallest prefilter reserve of
-//! [`RESERVE_STEPS`] (the loop may take the most of the allowed spread), and with a larger one
-//! only where the prefilter cannot fit the band the loop leaves; where no loop can be shaped
-//! (steps 3-4 fail), the next structure is tried. The outcome says which structure and reserve
-//! the design was made with.
+//! in turn within the work budget (score evaluations, [`Options::budget`]), first with the
+//! smallest prefilter reserve of [`RESERVE_STEPS`] (the loop may take the most of the allowed
+//! spread), and with a larger one only where the prefilter cannot fit the band the loop leaves;
+//! where no loop can be shaped (steps 3-4 fail), the next structure is tried. Past the first
+//! design the richer structures are tried while they cut the cost; where none gives a design the
+//! searches restart until the budget is spent; a design far dearer than the plant's gain suggests
+//! is polished ([`design`] tells each step). The outcome says which structure and reserve the
+//! design was made with, and every structure tried with its cost.
 
 use std::time::Instant;
 
@@ -60,7 +63,8 @@ pub const DENSE_TRACKING: usize = 200;
 /// Which structures the engine tries.
 #[derive(Debug, Clone, Copy)]
 pub enum Choice {
-    /// Every structure of the library, simplest first, until one gives a design.
+    /// Every structure of the library, simplest first, until one gives a design; then the richer
+    /// ones while each cuts the cost by more than [`RICHER_GAIN`].
     Auto,
     /// This one alone.
     One(&'static Structure),
