@@ -87,16 +87,23 @@ def main():
     parser.add_argument("--out", type=Path, help="keep the plant files and designs here")
     parser.add_argument("--benchmark", action="store_true", help="the default and plants/*.toml instead of the zoo")
     parser.add_argument("--seeds", type=int, default=5, help="with --benchmark: seeds 0 .. SEEDS-1 of each plant")
+    parser.add_argument("--boxes", help="only these boxes of the zoo, by index (comma separated): a rerun")
+    parser.add_argument("--only", nargs="*", help="with --benchmark: only the plant files with these names")
     args = parser.parse_args()
     folder = args.out or Path(tempfile.mkdtemp(prefix="qft-zoo-"))
     if args.benchmark:
         files = [None, *sorted((ROOT / "plants").glob("*.toml"))]
+        if args.only:
+            files = [f for f in files if (f.stem if f else "default") in args.only]
         entries = [{"file": f, "size": 1.0, "spread": 1.0, "seed": s} for f in files for s in range(args.seeds)]
-        what = f"the default and {len(files) - 1} benchmark plants, seeds 0 to {args.seeds - 1}"
+        names = ", ".join(f.stem if f else "default" for f in files)
+        what = f"{names}: seeds 0 to {args.seeds - 1}"
     else:
         command = [str(QFT), "plant", "--zoo", str(args.n), "--seed", str(args.seed), "--out", str(folder)]
         subprocess.run(command, check=True)
         entries = [{**e, "seed": 0} for e in json.loads((folder / "zoo.json").read_text())]
+        if args.boxes:
+            entries = [entries[int(i)] for i in args.boxes.split(",")]
         what = f"{args.n} zoo boxes (seed {args.seed})"
     folder.mkdir(parents=True, exist_ok=True)
     print(f"qft design on {what}, each design re-checked by numpy on 3^10 plants x 2000 frequencies")

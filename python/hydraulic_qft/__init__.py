@@ -146,7 +146,7 @@ def analyze(plant=None, design="paper", vary=None, points=3, dense=2000):
         return json.loads(_core.analyze(_path(plant), path, vary, int(points), int(dense)))
 
 
-def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0, budget=300000, time_limit=600.0):
+def design(plant=None, specs="paper", m=None, ms=None, structure="auto", seed=0, budget=900000, time_limit=600.0):
     """Designs K and F (`qft design`): the design JSON's content (`controller`, `prefilter`,
     `specs`) with the engine's `outcome` (the summary of `qft design --json`: structure, order,
     factors, gain, cost, analysis). `specs` is "paper" or a design JSON file whose specs are used;

@@ -121,7 +121,7 @@ impl DesignArgs {
             return Err(flag("order", self.order, "give a prefilter order from 1 to 8"));
         }
         if self.budget < 2000 {
-            return Err(flag("budget", self.budget, "give at least 2000 score evaluations (default 300000)"));
+            return Err(flag("budget", self.budget, "give at least 2000 score evaluations (default 900000)"));
         }
         if !(self.time_limit > 0.0 && self.time_limit.is_finite()) {
             return Err(flag("time-limit", self.time_limit, "give a finite number of seconds greater than 0"));

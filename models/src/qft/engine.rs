@@ -80,8 +80,8 @@ impl Choice {
 }
 
 /// The default work budget of the search: score evaluations over every structure and restart
-/// (about 30 s on 2 cores for the richest structures).
-pub const BUDGET: usize = 300_000;
+/// (45 to 60 s on 2 cores where all of it is spent, as on a plant no structure serves).
+pub const BUDGET: usize = 900_000;
 
 /// The default time limit of a design, seconds: an outer cap only, past which the outcome would
 /// depend on the machine's speed.
