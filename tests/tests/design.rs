@@ -365,7 +365,12 @@ fn infeasible_specs_and_failed_searches_exit_1_naming_the_frequency_and_the_boun
     // structure of the library serves it; every one is tried, simplest first.
     let plant = dir.join("valve.toml");
     std::fs::write(&plant, plant_with("ksp", 0.0012, 1.2e-5, 0.12)).unwrap();
-    no_design_found(&["design", "--plant", plant.to_str().unwrap(), "--budget", "20000", "--out", o], &every, SPENT, &out);
+    no_design_found(
+        &["design", "--plant", plant.to_str().unwrap(), "--budget", "20000", "--out", o],
+        &every,
+        SPENT,
+        &out,
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -388,7 +393,8 @@ fn bad_flags_and_files_exit_2() {
     for budget in ["inf", "NaN", "1.5"] {
         refused_with(&["design", "--budget", budget, "--out", o], 2, &["--budget <EVALUATIONS>"], &out);
     }
-    for limit in [&["--time-limit", "0"][..], &["--time-limit=-1"], &["--time-limit", "inf"], &["--time-limit", "NaN"]] {
+    for limit in [&["--time-limit", "0"][..], &["--time-limit=-1"], &["--time-limit", "inf"], &["--time-limit", "NaN"]]
+    {
         let args: Vec<&str> = ["design"].iter().chain(limit).chain(&["--out", o]).copied().collect();
         refused(&args, 2, &["--time-limit", "greater than 0"], &out);
     }

@@ -107,8 +107,11 @@ mod tests {
         let (sizes, spreads): (Vec<f64>, Vec<f64>) = boxes.iter().map(|b| (b.size, b.spread)).unzip();
         // One box in each fiftieth of each (log) range.
         for values in [(&sizes, SIZE), (&spreads, SPREAD)] {
-            let mut cells: Vec<usize> =
-                values.0.iter().map(|&v| ((v / values.1.0).ln() / (values.1.1 / values.1.0).ln() * 50.0) as usize).collect();
+            let mut cells: Vec<usize> = values
+                .0
+                .iter()
+                .map(|&v| ((v / values.1.0).ln() / (values.1.1 / values.1.0).ln() * 50.0) as usize)
+                .collect();
             cells.sort();
             assert_eq!(cells, (0..50).collect::<Vec<_>>());
         }

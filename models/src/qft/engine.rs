@@ -576,7 +576,7 @@ impl<'a> Run<'a> {
         // Every other restart starts from the closest candidate (a neighbourhood that came close),
         // the others afresh (a region the population may have converged away from).
         let restart = t.searches;
-        let starts = t.closest.iter().filter(|_| restart % 2 == 0).map(|c| c.values.clone()).collect();
+        let starts = t.closest.iter().filter(|_| restart.is_multiple_of(2)).map(|c| c.values.clone()).collect();
         let share = self.work.remaining();
         match self.attempt(structure, restart, starts, f64::INFINITY, share, RESERVE_STEPS.len())? {
             Some(o) => self.climb(structures, i + 1, Some(o)),
@@ -660,7 +660,7 @@ impl<'a> Run<'a> {
                 b
             });
             // Restarts afresh (odd ones, see `Run::restart`) explore: DE/rand/1.
-            let (population, greedy) = (restart.min(2) + 1, restart % 2 == 0);
+            let (population, greedy) = (restart.min(2) + 1, restart.is_multiple_of(2));
             let attempt = Attempt { structure, reserve, seed, population, greedy, starts: &starts, ceiling, until };
             // The bounds a dense check adds stay: they hold for every controller, so the searches
             // after it see them at once.
@@ -881,13 +881,7 @@ fn tracking_bound(t: &Template, specs: &Specs, o: &Options, reserve: f64) -> Res
             Err(Failure::Error(e))
         }
         Err(QftDesignError::EmptyBound { frequency, bound }) => {
-            let c = Closest {
-                structure: "",
-                values: Vec::new(),
-                frequency,
-                bound,
-                violation_db: f64::INFINITY,
-            };
+            let c = Closest { structure: "", values: Vec::new(), frequency, bound, violation_db: f64::INFINITY };
             Err(Failure::Shaping(c))
         }
         other => Ok(other?),
@@ -928,7 +922,7 @@ fn design_with_reserve(
     let (found, controller, gain, cost, first, dense_tracking) = loop {
         let clock = Instant::now();
         let problem =
-            witnesses.iter().fold(Problem::new(structure, &bounds, nominal, range), |p, &w| p.with_witness(&plants[w]));
+            witnesses.iter().fold(Problem::new(structure, bounds, nominal, range), |p, &w| p.with_witness(&plants[w]));
         settings.evaluations = until.min(work.limit).saturating_sub(work.used);
         let found: Searched = search::search(&problem, &population, &settings);
         *generations += found.generations;
@@ -1184,7 +1178,10 @@ mod tests {
             }
             other => panic!("{other}"),
         }
-        assert!(err.to_string().contains("whole budget was spent: give a larger --budget or a richer structure"), "{err}");
+        assert!(
+            err.to_string().contains("whole budget was spent: give a larger --budget or a richer structure"),
+            "{err}"
+        );
         assert!(!err.to_string().contains("loosen"), "{err}");
     }
 
@@ -1193,13 +1190,25 @@ mod tests {
         // No PDD2 meets M = 1.0: the restarts fill the budget, each from its own seed, and the
         // closest candidate they end with is the same on one thread and on three.
         let specs = Specs { m: 1.0, ..Specs::paper() };
-        let o = Options { structure: Choice::One(Structure::by_name("pdd2").unwrap()), budget: 12_000, ..Options::default() };
+        let o = Options {
+            structure: Choice::One(Structure::by_name("pdd2").unwrap()),
+            budget: 12_000,
+            ..Options::default()
+        };
         let on = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             match pool.install(|| design(&UncertaintyBox::paper(), &specs, &o)) {
-                Err(QftDesignError::NotFound { seconds: _, structures, best, frequency, bound, violation_db, evaluations, budget, stopped }) => {
-                    (structures, best, frequency, bound, violation_db, evaluations, budget, stopped)
-                }
+                Err(QftDesignError::NotFound {
+                    seconds: _,
+                    structures,
+                    best,
+                    frequency,
+                    bound,
+                    violation_db,
+                    evaluations,
+                    budget,
+                    stopped,
+                }) => (structures, best, frequency, bound, violation_db, evaluations, budget, stopped),
                 other => panic!("{other:?}"),
             }
         };
