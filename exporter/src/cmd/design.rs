@@ -375,7 +375,7 @@ fn paper_cost(d: &Design) -> f64 {
 
 /// Each structure the engine tried, with its cheapest design's cost or its closest miss.
 fn tried_text(o: &Outcome) -> String {
-    let one = |t: &engine::Tried| match (t.cost, t.violation_db) {
+    let one = |t: &engine::Tried| match (t.cost, t.violation_db()) {
         (Some(c), _) => format!("{} {c:.4e} V/N", t.structure.name),
         (None, Some(v)) if v.is_finite() => format!("{} no design (misses by {v:.3} dB)", t.structure.name),
         _ => format!("{} no design", t.structure.name),

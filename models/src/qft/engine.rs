@@ -443,23 +443,35 @@ impl Work {
 const MIN_SEARCH: usize = 2_000;
 
 /// One structure as the engine tried it: how often, its best design's cost, its closest miss.
-#[derive(Debug, Clone, serde::Serialize)]
+/// Serialised as `{structure, searches, cost, violation_db}` (the structure by name).
+#[derive(Debug, Clone)]
 pub struct Tried {
-    #[serde(serialize_with = "structure_name")]
     pub structure: &'static Structure,
     /// Searches run (the first and each restart or polish).
     pub searches: usize,
     /// The cost of its cheapest verified design, V/N.
     pub cost: Option<f64>,
-    /// Its closest failed candidate, where it had no design.
-    #[serde(skip)]
+    /// Its closest failed candidate.
     closest: Option<Closest>,
-    /// The closest candidate's worst violation (dB), where it had no design.
-    pub violation_db: Option<f64>,
 }
 
-fn structure_name<S: serde::Serializer>(s: &&'static Structure, to: S) -> Result<S::Ok, S::Error> {
-    to.serialize_str(s.name)
+impl Tried {
+    /// The closest failed candidate's worst violation (dB), where a search of it failed.
+    pub fn violation_db(&self) -> Option<f64> {
+        self.closest.as_ref().map(|c| c.violation_db)
+    }
+}
+
+impl serde::Serialize for Tried {
+    fn serialize<S: serde::Serializer>(&self, to: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut s = to.serialize_struct("Tried", 4)?;
+        s.serialize_field("structure", self.structure.name)?;
+        s.serialize_field("searches", &self.searches)?;
+        s.serialize_field("cost", &self.cost)?;
+        s.serialize_field("violation_db", &self.violation_db())?;
+        s.end()
+    }
 }
 
 /// The state of one [`design`]: what every attempt shares, the work done, each structure tried.
@@ -509,7 +521,7 @@ impl<'a> Run<'a> {
         let i = match self.tried.iter().position(|t| std::ptr::eq(t.structure, structure)) {
             Some(i) => i,
             None => {
-                let t = Tried { structure, searches: 0, cost: None, closest: None, violation_db: None };
+                let t = Tried { structure, searches: 0, cost: None, closest: None };
                 self.tried.push(t);
                 self.tried.len() - 1
             }
@@ -543,10 +555,10 @@ impl<'a> Run<'a> {
             // A larger reserve than the design's asks more of the loop: it cannot be cheaper.
             let reserves = best.as_ref().map_or(RESERVE_STEPS.len(), |b| reserve_steps_to(b.reserve, self.o));
             let found = self.attempt(structure, 0, before.into_iter().collect(), ceiling, share, reserves)?;
+            // A design found is below the ceiling, so cheaper than `best` by RICHER_GAIN.
             match (found, &best) {
-                (Some(o), Some(b)) if o.cost < (1.0 - RICHER_GAIN) * b.cost => best = Some(o),
-                (Some(_), Some(_)) | (None, Some(_)) => break,
-                (Some(o), None) => best = Some(o),
+                (Some(o), _) => best = Some(o),
+                (None, Some(_)) => break,
                 (None, None) => {}
             }
         }
@@ -681,7 +693,6 @@ impl<'a> Run<'a> {
                 Err(Failure::Shaping(c)) => {
                     let t = self.tried(structure);
                     if t.closest.as_ref().is_none_or(|b| c.violation_db < b.violation_db) {
-                        t.violation_db = Some(c.violation_db);
                         t.closest = Some(c);
                     }
                     return Ok(None);
