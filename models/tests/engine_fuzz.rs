@@ -84,7 +84,7 @@ fn random_boxes_specs_and_options_end_in_a_verified_design_or_a_classified_error
         match outcome {
             Ok(o) => {
                 let a = &o.analysis;
-                prop_assert!(a.tracking_met && a.within_bounds && a.stability_met && a.unstable == 0, "{a:?}");
+                prop_assert!(a.tracking_met && a.within_bounds && a.m_bound_met && a.unstable_plants == 0, "{a:?}");
                 prop_assert!(a.weighted.iter().all(|w| w.met), "{a:?}");
             }
             Err(e) => {

@@ -41,7 +41,8 @@ use models::lti::LtiError;
 use models::lti::tf::Tf;
 use models::plant::PlantError;
 use models::plant::{Param, UncertaintyBox};
-use models::qft::design::Design;
+use models::qft::design::{COEFFICIENT_RANGE, Design, FREQUENCY_RANGE};
+use num_complex::Complex64;
 use models::qft::engine::{Options, design};
 use models::qft::specs::{Specs, Weighted, WeightedSpec};
 use models::qft::{DesignError, QftDesignError};
@@ -602,7 +603,10 @@ fn design_error_path(e: &DesignError) -> Option<String> {
         | DesignError::Format { field, .. }
         | DesignError::Empty { field, .. }
         | DesignError::ZeroPolynomial { field, .. }
-        | DesignError::BadSpec { field, .. } => Some(field.clone()),
+        | DesignError::BadSpec { field, .. }
+        | DesignError::TooLong { field, .. }
+        | DesignError::Coefficient { field, .. }
+        | DesignError::NoResponse { field, .. } => Some(field.clone()),
         DesignError::Lti(LtiError::Improper { what, .. }) => Some(what.clone()),
         _ => None,
     }
@@ -725,7 +729,28 @@ fn check_design_error(text: &str, e: &DesignError) -> Result<(), TestCaseError> 
             let range =
                 Weighted::ALL.iter().any(|k| ["from", "to"].iter().any(|e| *field == format!("specs.{}.{e}", k.key())));
             let known = field == "specs.m" || field.starts_with("specs.frequencies[") || range;
-            prop_assert!(known && msg.contains(&format!("`{field}`")) && msg.contains(&value.to_string()), "{msg}");
+            prop_assert!(known && msg.contains(&format!("`{field}`")) && msg.contains(&format!("{value:?}")), "{msg}");
+        }
+        DesignError::TooLong { field, len, max, .. } => {
+            let array = TF_FIELDS
+                .iter()
+                .chain(&WEIGHT_FIELDS)
+                .any(|t| *field == format!("{t}.num") || *field == format!("{t}.den"))
+                || field == "specs.frequencies";
+            prop_assert!(array && len > max && msg.contains(&format!("`{field}`")), "{msg}");
+        }
+        DesignError::Coefficient { field, value, min, max } => {
+            let (array, _) = field.rsplit_once('[').unwrap_or((field, ""));
+            let known = TF_FIELDS
+                .iter()
+                .chain(&WEIGHT_FIELDS)
+                .any(|t| array == format!("{t}.num") || array == format!("{t}.den"));
+            let outside = *value != 0.0 && !(*min..=*max).contains(&value.abs());
+            prop_assert!(known && outside && msg.contains(&format!("`{field}`")), "{msg}");
+        }
+        DesignError::NoResponse { field, frequency } => {
+            let known = TF_FIELDS.contains(&field.as_str()) || WEIGHT_FIELDS.contains(&field.as_str());
+            prop_assert!(known && frequency.is_finite() && msg.contains(&format!("`{field}`")), "{msg}");
         }
         DesignError::Lti(LtiError::Improper { what, num_degree, den_degree }) => {
             let known = what == "controller" || what == "prefilter" || WEIGHT_FIELDS.contains(&what.as_str());
@@ -1078,13 +1103,31 @@ fn specs_edit() -> impl Strategy<Value = SpecsEdit> {
     ]
 }
 
+/// A frequency the reader takes: within `FREQUENCY_RANGE`.
+fn in_range(w: f64) -> bool {
+    let (lo, hi) = FREQUENCY_RANGE;
+    (lo..=hi).contains(&w)
+}
+
 /// What the reader must say about a frequency list: `None` if it is valid, else the first bad
 /// index (or the empty list).
 fn first_bad_frequency(w: &[f64]) -> Option<String> {
     if w.is_empty() {
         return Some("specs.frequencies".into());
     }
-    (0..w.len()).find(|&i| !(w[i] > 0.0 && (i == 0 || w[i] > w[i - 1]))).map(|i| format!("specs.frequencies[{i}]"))
+    (0..w.len()).find(|&i| !(in_range(w[i]) && (i == 0 || w[i] > w[i - 1]))).map(|i| format!("specs.frequencies[{i}]"))
+}
+
+/// The first coefficient outside `COEFFICIENT_RANGE` in magnitude (0 aside).
+fn first_bad_coefficient(c: &[f64]) -> Option<usize> {
+    let (min, max) = COEFFICIENT_RANGE;
+    c.iter().position(|&x| x != 0.0 && !(min..=max).contains(&x.abs()))
+}
+
+/// `|p(jw)|` of descending coefficients, by Horner's rule in complex numbers.
+fn magnitude_at(p: &[f64], w: f64) -> f64 {
+    let s = Complex64::new(0.0, w);
+    p.iter().fold(Complex64::new(0.0, 0.0), |acc, &c| acc * s + c).norm()
 }
 
 /// Semantic mutations: degenerate transfer functions and specs, written as valid JSON.
@@ -1125,6 +1168,8 @@ fn design_reader_checks_transfer_functions_and_specs() {
             Some(format!("empty {field}"))
         } else if degree(&coeffs).is_none() {
             Some(format!("zero {field}"))
+        } else if let Some(i) = first_bad_coefficient(&coeffs) {
+            Some(format!("coefficient {field}[{i}]"))
         } else if !(2..4).contains(&which) && n_deg > d_deg {
             Some(format!("improper {tf_path}"))
         } else {
@@ -1139,9 +1184,9 @@ fn design_reader_checks_transfer_functions_and_specs() {
         let range_fault = match &specs {
             Some(SpecsEdit::Range { kind, from, to }) => {
                 let key = Weighted::ALL[*kind].key();
-                if *from <= 0.0 {
+                if !in_range(*from) {
                     Some(format!("specs.{key}.from"))
-                } else if *to <= *from {
+                } else if !in_range(*to) || *to <= *from {
                     Some(format!("specs.{key}.to"))
                 } else {
                     None
@@ -1172,10 +1217,17 @@ fn design_reader_checks_transfer_functions_and_specs() {
                     prop_assert_eq!(d, &fuzzed_design());
                 }
             }
+            // Nothing out of range, and a denominator that vanishes on the imaginary axis there.
+            (None, None, Err(DesignError::NoResponse { field, frequency })) => {
+                let den = if num { &other } else { &coeffs };
+                let vanishes = magnitude_at(den, *frequency) == 0.0;
+                prop_assert!(field == tf_path && vanishes, "{field} at {frequency} rad/s: {den:?} from {text}");
+            }
             (Some(fault), _, Err(e)) => {
                 let ok = match e {
                     DesignError::Empty { field: f, .. } => fault == format!("empty {f}"),
                     DesignError::ZeroPolynomial { field: f, .. } => fault == format!("zero {f}"),
+                    DesignError::Coefficient { field: f, .. } => fault == format!("coefficient {f}"),
                     DesignError::Lti(LtiError::Improper { what, .. }) => fault == format!("improper {what}"),
                     _ => false,
                 };

@@ -77,6 +77,6 @@ def assert_tracking_and_stability(ref, m=M):
     assert not below.any(), "min |F T| below |Bl|: " + at_frequencies(w, below, ("|FT|min dB", pf_min), ("|Bl| dB", bl))
 
     assert ref["worst_m"] <= m, f"worst |T| = {ref['worst_m']:.6f} at {ref['worst_m_frequency']:.4g} rad/s > {m}"
-    assert ref["unstable"] == 0, (
-        f"{ref['unstable']} of {ref['plants']} closed loops unstable (largest pole real part {ref['max_pole_real']:.3e})"
+    assert ref["unstable_plants"] == 0, (
+        f"{ref["unstable_plants"]} of {ref['plants']} closed loops unstable (largest pole real part {ref['max_pole_real']:.3e})"
     )

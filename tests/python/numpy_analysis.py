@@ -24,8 +24,8 @@ Outputs of :func:`analyze` (per-frequency values are lists in the order of ``fre
     within_bounds           |Bl|dB <= |F T|dB <= |Bu|dB for every plant and design frequency
     worst_m                 max over plants and dense frequencies of |T|
     worst_m_frequency       the dense frequency where it occurs
-    stability_met           worst_m <= m (1.4 for the paper's specs)
-    unstable                plants whose closed-loop polynomial den_G den_K + num_G num_K has a
+    m_bound_met             worst_m <= m (1.4 for the paper's specs)
+    unstable_plants         plants whose closed-loop polynomial den_G den_K + num_G num_K has a
                             root with real part >= 0 (batched companion-matrix eigenvalues)
     crossover_rad_s         nominal plant: lowest frequency where |L| falls through 1
     bandwidth_rad_s         nominal plant: lowest frequency where 20 log10 |T| falls through
@@ -434,8 +434,8 @@ def analyze(vary=ALL, points=3, dense=2000, plant=None, design=None, chunk=256) 
         "within_bounds": bool(np.all(pf_max <= bu_db) and np.all(pf_min >= bl_db)),
         "worst_m": worst_m,
         "worst_m_frequency": worst_w,
-        "stability_met": bool(worst_m <= m_max),
-        "unstable": unstable,
+        "m_bound_met": bool(worst_m <= m_max),
+        "unstable_plants": unstable,
         "crossover_rad_s": crossover,
         "bandwidth_rad_s": bandwidth,
         "plants": n_plants,
@@ -466,8 +466,8 @@ def _print_table(r: dict) -> None:
             f"{r['spread_db'][i]:8.4f} {r['allowed_db'][i]:8.4f} {r['pf_max_db'][i]:9.4f} {r['pf_min_db'][i]:9.4f}"
         )
     t = r["template"]
-    print(f"tracking_met {r['tracking_met']}  within_bounds {r['within_bounds']}  stability_met {r['stability_met']}")
-    print(f"worst |T| {r['worst_m']:.9f} at {r['worst_m_frequency']:.6g} rad/s; unstable plants {r['unstable']} (max pole real part {r['max_pole_real']:.6g})")
+    print(f"tracking_met {r['tracking_met']}  within_bounds {r['within_bounds']}  m_bound_met {r['m_bound_met']}")
+    print(f"worst |T| {r['worst_m']:.9f} at {r['worst_m_frequency']:.6g} rad/s; unstable plants {r["unstable_plants"]} (max pole real part {r['max_pole_real']:.6g})")
     print(f"nominal crossover {r['crossover_rad_s']:.6f} rad/s, -3 dB bandwidth {r['bandwidth_rad_s']:.6f} rad/s")
     print(
         f"template at {t['frequency']} rad/s: {t['gain_db_min']:.4f}..{t['gain_db_max']:.4f} dB, "

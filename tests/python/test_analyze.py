@@ -18,11 +18,11 @@ import numpy_analysis as na
 TIMEOUT = 900  # seconds per run of the program
 
 PER_FREQUENCY = ("cl_max_db", "cl_min_db", "spread_db", "allowed_db", "pf_max_db", "pf_min_db")
-BOOLEANS = ("tracking_met", "within_bounds", "stability_met")
+BOOLEANS = ("tracking_met", "within_bounds", "m_bound_met")
 REQUIRED = PER_FREQUENCY + BOOLEANS + (
     "worst_m",
     "worst_m_frequency",
-    "unstable",
+    "unstable_plants",
     "crossover_rad_s",
     "bandwidth_rad_s",
     "plants",
@@ -71,7 +71,7 @@ def assert_matches_reference(rust, ref, db_tol=1e-6):
     assert rust["worst_m_frequency"] == pytest.approx(ref["worst_m_frequency"], rel=1e-12, abs=0)
     for key in BOOLEANS:
         assert rust[key] is ref[key], f"{key}: rust {rust[key]!r}, numpy {ref[key]!r}"
-    assert rust["unstable"] == ref["unstable"]
+    assert rust["unstable_plants"] == ref["unstable_plants"]
     for key in ("crossover_rad_s", "bandwidth_rad_s"):
         if ref[key] is None:
             assert rust[key] is None, f"{key}: rust {rust[key]}, numpy found no crossing"

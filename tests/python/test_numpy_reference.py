@@ -106,7 +106,7 @@ def test_chunking_does_not_change_results():
     b = na.analyze(vary=["ke", "C", "tau"], dense=300, chunk=10_000)
     for key in ("cl_max_db", "cl_min_db", "pf_max_db", "pf_min_db"):
         assert a[key] == b[key]
-    assert (a["worst_m"], a["worst_m_frequency"], a["unstable"]) == (b["worst_m"], b["worst_m_frequency"], b["unstable"])
+    assert (a["worst_m"], a["worst_m_frequency"], a["unstable_plants"]) == (b["worst_m"], b["worst_m_frequency"], b["unstable_plants"])
 
 
 def test_full_grid_verdicts(full):
@@ -115,6 +115,6 @@ def test_full_grid_verdicts(full):
     # and the peak |T| is 1.452 at 16.3 rad/s, over the 1.4 spec; every closed loop is stable.
     assert full["tracking_met"] is True
     assert full["within_bounds"] is False
-    assert full["stability_met"] is False
-    assert full["unstable"] == 0
+    assert full["m_bound_met"] is False
+    assert full["unstable_plants"] == 0
     assert math.isfinite(full["worst_m"]) and full["worst_m"] > 1.4

@@ -41,10 +41,10 @@ fn every_file_from_the_default_plant_and_the_design_verifies() {
     nothing_half_written(&out);
     // The written design meets every spec on the full grid, by the analysis command.
     let r = qft_json(&["analyze", "--json", "--design", out.join("design.json").to_str().unwrap()]);
-    for key in ["tracking_met", "within_bounds", "stability_met"] {
+    for key in ["tracking_met", "within_bounds", "m_bound_met"] {
         assert_eq!(r[key], true, "{key}");
     }
-    assert_eq!(r["unstable"], 0);
+    assert_eq!(r["unstable_plants"], 0);
     let index = std::fs::read_to_string(out.join("index.md")).unwrap();
     for f in files.iter().filter(|f| **f != "index.md") {
         assert!(index.contains(f.split('/').next().unwrap()), "index.md does not mention {f}");

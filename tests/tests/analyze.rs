@@ -36,12 +36,12 @@ fn full_grid_reports_the_papers_design_as_it_is() {
     let bandwidth = r["bandwidth_rad_s"].as_f64().unwrap();
     assert!((crossover - 17.1).abs() < 0.1, "crossover {crossover}");
     assert!((bandwidth - 27.0).abs() < 0.1, "bandwidth {bandwidth}");
-    assert_eq!(r["unstable"], 0);
+    assert_eq!(r["unstable_plants"], 0);
     // Over all ten parameters the paper's K leaves the M = 1.4 circle slightly: the paper checked
     // its design on the 3^5 set only. The analysis must say so, not hide it.
     let worst_m = r["worst_m"].as_f64().unwrap();
     assert!(worst_m > 1.4 && worst_m < 1.5, "worst_m {worst_m}");
-    assert_eq!(r["stability_met"], false);
+    assert_eq!(r["m_bound_met"], false);
 }
 
 #[test]

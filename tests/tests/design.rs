@@ -67,10 +67,10 @@ fn design_and_verify(dir: &Path, plant: Option<&Path>, flags: &[&str]) -> (serde
     let analysis = qft_json(&check);
     assert_eq!(analysis["plants"], 59049);
     assert_eq!(analysis["dense"], 2000);
-    for key in ["tracking_met", "within_bounds", "stability_met"] {
+    for key in ["tracking_met", "within_bounds", "m_bound_met"] {
         assert_eq!(analysis[key], true, "{key}: {analysis}");
     }
-    assert_eq!(analysis["unstable"], 0);
+    assert_eq!(analysis["unstable_plants"], 0);
     // The program's summary is the same analysis.
     assert_eq!(summary["analysis"]["worst_m"], analysis["worst_m"]);
     // The prefilter keeps unit DC gain and is stable and minimum phase.

@@ -82,11 +82,11 @@ fn table(r: &Analysis) -> String {
         "worst |T| = {:.4} at {:.3} rad/s  {} (bound {})\n",
         r.worst_m,
         r.worst_m_frequency,
-        verdict(r.stability_met),
+        verdict(r.m_bound_met),
         r.m_bound
     );
     out += &weighted_lines(r);
-    out += &format!("unstable closed loops            {}\n", r.unstable);
+    out += &format!("unstable closed loops            {}\n", r.unstable_plants);
     out += &format!("nominal crossover |G0 K| = 1     {}\n", rad_s(r.crossover_rad_s));
     out += &format!("nominal bandwidth |T0| = -3 dB   {}\n", rad_s(r.bandwidth_rad_s));
     out

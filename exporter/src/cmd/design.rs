@@ -306,12 +306,12 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         "worst |T| = {:.4} at {:.3} rad/s   {} (bound {}, margin {:.4})\n",
         a.worst_m,
         a.worst_m_frequency,
-        verdict(a.stability_met),
+        verdict(a.m_bound_met),
         a.m_bound,
         a.m_bound - a.worst_m
     );
     s += &super::analyze::weighted_lines(a);
-    s += &format!("unstable closed loops             {}\n", a.unstable);
+    s += &format!("unstable closed loops             {}\n", a.unstable_plants);
     let rad_s = |w: Option<f64>| w.map_or("none".into(), |w| format!("{w:.3} rad/s"));
     s += &format!("nominal crossover |G0 K| = 1      {}\n", rad_s(a.crossover_rad_s));
     s += &format!("nominal bandwidth |T0| = -3 dB    {}\n\n", rad_s(a.bandwidth_rad_s));

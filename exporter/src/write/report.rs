@@ -287,7 +287,7 @@ fn spec_table(a: &Analysis) -> String {
         a.worst_m,
         a.worst_m_frequency,
         a.m_bound,
-        verdict(a.stability_met)
+        verdict(a.m_bound_met)
     );
     for w in &a.weighted {
         let _ = writeln!(
@@ -309,8 +309,8 @@ fn spec_table(a: &Analysis) -> String {
     let _ = writeln!(
         s,
         "<tr><td>plants with an unstable closed loop</td><td>{}</td><td>0</td>{}</tr>",
-        a.unstable,
-        verdict(a.unstable == 0)
+        a.unstable_plants,
+        verdict(a.unstable_plants == 0)
     );
     let rad = |w: Option<f64>| w.map_or("none".into(), |w| format!("{w:.3} rad/s"));
     let _ = writeln!(s, "<tr><td>nominal crossover</td><td>{}</td><td></td><td></td></tr>", rad(a.crossover_rad_s));
@@ -364,8 +364,8 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
     let a = &d.analysis;
     let all_met = a.tracking_met
         && a.within_bounds
-        && a.stability_met
-        && a.unstable == 0
+        && a.m_bound_met
+        && a.unstable_plants == 0
         && a.weighted.iter().all(|w| w.met)
         && d.failure.is_none();
     let status = match &d.failure {

@@ -13,15 +13,12 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::lti::poly::Poly;
-use crate::lti::tf::{Tf, db, logspace};
+use crate::lti::tf::{Tf, db};
 use crate::plant::Plant;
 use crate::qft::design::Design;
 use crate::qft::specs::{Weighted, WeightedSpec};
 
-/// The dense frequency grid of the analysis: `n` log-spaced points from 0.01 to 1000 rad/s.
-pub fn dense_grid(n: usize) -> Vec<f64> {
-    logspace(0.01, 1000.0, n)
-}
+pub use crate::qft::specs::dense_grid;
 
 /// What `qft analyze` reports. Per-frequency lists follow `frequencies`; gains are in dB.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -48,9 +45,9 @@ pub struct Analysis {
     pub worst_m_frequency: f64,
     /// The bound `worst_m` is checked against.
     pub m_bound: f64,
-    pub stability_met: bool,
+    pub m_bound_met: bool,
     /// Plants whose closed loop has a pole with real part >= 0.
-    pub unstable: usize,
+    pub unstable_plants: usize,
     /// Number of dense frequencies.
     pub dense: usize,
     /// Nominal loop `|G0 K| = 1`, rad/s (the first crossing).
@@ -213,8 +210,8 @@ pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]
         worst_m,
         worst_m_frequency: dense.get(ext.worst_index).copied().unwrap_or(f64::NAN),
         m_bound: specs.m,
-        stability_met: worst_m <= specs.m,
-        unstable: ext.unstable,
+        m_bound_met: worst_m <= specs.m,
+        unstable_plants: ext.unstable,
         dense: dense.len(),
         crossover_rad_s: first_crossing(&nominal_loop, dense, 0.0),
         bandwidth_rad_s: first_crossing(&nominal_loop.feedback(&Tf::gain(1.0)), dense, -3.0),

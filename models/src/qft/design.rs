@@ -20,15 +20,36 @@
 //! `from <= w <= to` rad/s. The file is read strictly: an unknown or missing key, a non-finite
 //! coefficient, an improper controller, prefilter or weight, or a spec out of range is an error
 //! naming the field.
+//!
+//! The reader also bounds what a file can ask of the programs that take it (`qft analyze`, `qft
+//! serve`'s API): at most [`MAX_ORDER`] for every transfer function, at most [`MAX_FREQUENCIES`]
+//! design frequencies, every frequency in [`FREQUENCY_RANGE`], every coefficient 0 or of a
+//! magnitude in [`COEFFICIENT_RANGE`], and a finite response at every frequency the design is
+//! checked at (no pole on the imaginary axis there).
 
 use std::path::Path;
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-use crate::lti::tf::{Tf, TfData};
+use crate::lti::tf::{Tf, TfData, logspace};
 use crate::qft::DesignError;
-use crate::qft::specs::{Specs, Weighted, WeightedSpec};
+use crate::qft::specs::{Specs, Weighted, WeightedSpec, dense_grid};
+
+/// The highest order (degree of `num` or `den`) of any transfer function of a design file. The
+/// richest structure of the library is of order 7; the analysis's cost grows with the order
+/// cubed (closed-loop poles of every plant), and order 100 takes minutes.
+pub const MAX_ORDER: usize = 20;
+
+/// The most design frequencies a file may give (each adds a template and its bounds).
+pub const MAX_FREQUENCIES: usize = 64;
+
+/// The range, rad/s, of the design frequencies and of the weighted specs' `from` and `to`.
+pub const FREQUENCY_RANGE: (f64, f64) = (1e-4, 1e6);
+
+/// The magnitudes a non-zero coefficient may have. With [`MAX_ORDER`] and [`FREQUENCY_RANGE`]
+/// every response and every product of the loop polynomials stays finite and normal.
+pub const COEFFICIENT_RANGE: (f64, f64) = (1e-100, 1e100);
 
 /// Controller, prefilter and the specs they were designed for.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,7 +159,31 @@ impl Design {
                 specs.weighted.push(weighted_spec(kind, &w)?);
             }
         }
-        Ok(Design { controller, prefilter, specs })
+        let design = Design { controller, prefilter, specs };
+        design.check_responses()?;
+        Ok(design)
+    }
+
+    /// Fails unless every transfer function of the design has a finite response at the design
+    /// frequencies, over [`FREQUENCY_RANGE`] and on the analysis's default dense grid.
+    fn check_responses(&self) -> Result<(), DesignError> {
+        let (lo, hi) = FREQUENCY_RANGE;
+        let mut at = logspace(lo, hi, 1001);
+        at.extend(dense_grid(2000));
+        at.extend(&self.specs.frequencies);
+        let weights = self.specs.weighted.iter().map(|w| (&w.weight, format!("specs.{}.weight", w.kind.key())));
+        let named = [
+            (&self.controller, "controller".to_string()),
+            (&self.prefilter, "prefilter".to_string()),
+            (&self.specs.upper, "specs.upper".to_string()),
+            (&self.specs.lower, "specs.lower".to_string()),
+        ];
+        for (tf, field) in named.into_iter().chain(weights) {
+            if let Some(&frequency) = at.iter().find(|&&w| !tf.freqresp(w).is_finite()) {
+                return Err(DesignError::NoResponse { field, frequency });
+            }
+        }
+        Ok(())
     }
 
     /// The JSON form, pretty-printed.
@@ -166,19 +211,44 @@ fn unit_dc_pair(z: Complex64) -> crate::lti::poly::Poly {
     crate::lti::poly::Poly::new(vec![1.0 / r2, 2.0 * z.re / r2, 1.0])
 }
 
-/// The transfer function at JSON path `field`: neither array empty, neither polynomial zero (a
-/// zero numerator would make the block, or the tracking bound, zero at every frequency).
+/// The transfer function at JSON path `field`: neither array empty nor longer than
+/// [`MAX_ORDER`] + 1, neither polynomial zero (a zero numerator would make the block, or the
+/// tracking bound, zero at every frequency), every coefficient in [`COEFFICIENT_RANGE`].
 fn tf_field(data: &TfData, field: &str) -> Result<Tf, DesignError> {
     for (coeffs, key) in [(&data.num, "num"), (&data.den, "den")] {
         let path = format!("{field}.{key}");
         if coeffs.is_empty() {
             return Err(DesignError::Empty { field: path, expected: "coefficient, in descending powers of s".into() });
         }
+        if coeffs.len() > MAX_ORDER + 1 {
+            return Err(DesignError::TooLong {
+                field: path,
+                len: coeffs.len(),
+                max: MAX_ORDER + 1,
+                what: "coefficients".into(),
+                why: format!("order {MAX_ORDER}"),
+            });
+        }
         if coeffs.iter().all(|&c| c == 0.0) {
             return Err(DesignError::ZeroPolynomial { field: path, len: coeffs.len() });
         }
+        let (min, max) = COEFFICIENT_RANGE;
+        // NaN and infinities are Tf::from_data's to name (a non-finite coefficient).
+        let out_of_range = |c: f64| c.is_finite() && c != 0.0 && !(min..=max).contains(&c.abs());
+        if let Some(i) = coeffs.iter().position(|&c| out_of_range(c)) {
+            return Err(DesignError::Coefficient { field: format!("{path}[{i}]"), value: coeffs[i], min, max });
+        }
     }
     Ok(Tf::from_data(data, field)?)
+}
+
+/// Fails unless `w` (`field`, rad/s) is finite and within [`FREQUENCY_RANGE`].
+fn check_frequency(field: String, w: f64, allowed: &str) -> Result<(), DesignError> {
+    let (lo, hi) = FREQUENCY_RANGE;
+    if w.is_finite() && (lo..=hi).contains(&w) {
+        return Ok(());
+    }
+    Err(DesignError::BadSpec { field, value: w, allowed: format!("{allowed}, between {lo:e} and {hi:e} rad/s") })
 }
 
 /// The weighted spec of `kind` from its JSON entry `specs.<key>`: a proper weight that is not
@@ -187,19 +257,11 @@ fn weighted_spec(kind: Weighted, data: &WeightedData) -> Result<WeightedSpec, De
     let field = format!("specs.{}", kind.key());
     let weight = tf_field(&data.weight, &format!("{field}.weight"))?;
     weight.check_proper(&format!("{field}.weight"))?;
-    if !(data.from.is_finite() && data.from > 0.0) {
-        return Err(DesignError::BadSpec {
-            field: format!("{field}.from"),
-            value: data.from,
-            allowed: "a finite frequency in rad/s greater than 0".into(),
-        });
-    }
-    if !(data.to.is_finite() && data.to > data.from) {
-        return Err(DesignError::BadSpec {
-            field: format!("{field}.to"),
-            value: data.to,
-            allowed: format!("a finite frequency in rad/s greater than `from` ({})", data.from),
-        });
+    check_frequency(format!("{field}.from"), data.from, "a frequency")?;
+    let after_from = format!("a frequency greater than `from` ({} rad/s)", data.from);
+    check_frequency(format!("{field}.to"), data.to, &after_from)?;
+    if data.to <= data.from {
+        return Err(DesignError::BadSpec { field: format!("{field}.to"), value: data.to, allowed: after_from });
     }
     Ok(WeightedSpec { kind, weight, from: data.from, to: data.to })
 }
@@ -327,14 +389,21 @@ fn check_specs(specs: &Specs) -> Result<(), DesignError> {
     if specs.frequencies.is_empty() {
         return Err(DesignError::Empty { field: "specs.frequencies".into(), expected: "frequency in rad/s".into() });
     }
+    if specs.frequencies.len() > MAX_FREQUENCIES {
+        return Err(DesignError::TooLong {
+            field: "specs.frequencies".into(),
+            len: specs.frequencies.len(),
+            max: MAX_FREQUENCIES,
+            what: "frequencies".into(),
+            why: "each adds a template and its bounds".into(),
+        });
+    }
     for (i, &w) in specs.frequencies.iter().enumerate() {
-        let ascending = i == 0 || w > specs.frequencies[i - 1];
-        if !(w.is_finite() && w > 0.0 && ascending) {
-            return Err(DesignError::BadSpec {
-                field: format!("specs.frequencies[{i}]"),
-                value: w,
-                allowed: "a finite frequency in rad/s, greater than 0 and than the one before".into(),
-            });
+        let field = format!("specs.frequencies[{i}]");
+        check_frequency(field.clone(), w, if i == 0 { "a frequency" } else { "a frequency greater than the one before" })?;
+        if i > 0 && w <= specs.frequencies[i - 1] {
+            let allowed = format!("greater than the frequency before ({} rad/s): ascending", specs.frequencies[i - 1]);
+            return Err(DesignError::BadSpec { field, value: w, allowed });
         }
     }
     if !(specs.m.is_finite() && specs.m > 0.0) {
@@ -532,6 +601,49 @@ mod tests {
         let mut v = paper_value();
         v["controller"]["den"] = serde_json::json!([0.0, 0.0, 0.0009961538461538463, 0.1371923076923077, 1.0, 0.0]);
         assert_eq!(Design::from_json(&v.to_string()).unwrap(), Design::paper());
+    }
+
+    // Regression (issue 23): `specs.frequencies` of [1e-300, 1e300] panicked three layers down
+    // (templates, the prefilter fit's grid); a controller of order 100 took minutes to analyse;
+    // coefficients of 1e308 gave NaN analyses; a pole on the imaginary axis an infinite response.
+    #[test]
+    fn the_reader_bounds_orders_frequencies_coefficients_and_responses() {
+        let refused = |path: &[&str], value: serde_json::Value| {
+            let mut v = paper_value();
+            *path.iter().fold(&mut v, |v, k| &mut v[*k]) = value;
+            Design::from_json(&v.to_string()).unwrap_err()
+        };
+        let err = refused(&["specs", "frequencies"], serde_json::json!([1e-300, 1e300]));
+        assert!(matches!(&err, DesignError::BadSpec { field, value, .. } if field == "specs.frequencies[0]" && *value == 1e-300));
+        assert!(err.to_string().contains("between 1e-4 and 1e6 rad/s"), "{err}");
+        let err = refused(&["specs", "frequencies"], serde_json::json!([1.0, 2e6]));
+        assert!(matches!(&err, DesignError::BadSpec { field, .. } if field == "specs.frequencies[1]"), "{err}");
+        let err = refused(&["specs", "frequencies"], serde_json::json!([1.0, 1.0]));
+        assert!(err.to_string().contains("greater than the frequency before (1 rad/s)"), "{err}");
+        let many: Vec<f64> = (1..=65).map(f64::from).collect();
+        let err = refused(&["specs", "frequencies"], serde_json::json!(many));
+        assert!(matches!(&err, DesignError::TooLong { len: 65, max: 64, .. }), "{err}");
+        // Order 1000: refused by its length, before any polynomial is built.
+        let mut den = vec![0.0; 1001];
+        den[0] = 1.0;
+        let err = refused(&["controller", "den"], serde_json::json!(den));
+        assert!(matches!(&err, DesignError::TooLong { field, len: 1001, max: 21, .. } if field == "controller.den"));
+        assert!(err.to_string().contains("at most 21 are allowed (order 20)"), "{err}");
+        let err = refused(&["prefilter", "num"], serde_json::json!([1e308]));
+        assert_eq!(err, DesignError::Coefficient { field: "prefilter.num[0]".into(), value: 1e308, min: 1e-100, max: 1e100 });
+        let err = refused(&["specs", "lower", "den"], serde_json::json!([-1e-300, 1.0]));
+        assert!(matches!(&err, DesignError::Coefficient { field, .. } if field == "specs.lower.den[0]"), "{err}");
+        // 1/(s^2 + 1): poles at +-1j, and 1 rad/s is on the grid the design is checked on.
+        let err = refused(&["prefilter"], serde_json::json!({"num": [1.0], "den": [1.0, 0.0, 1.0]}));
+        assert_eq!(err, DesignError::NoResponse { field: "prefilter".into(), frequency: 1.0 });
+        let err = refused(&["specs", "sensitivity"], serde_json::json!({"weight": {"num": [2.0], "den": [1.0]}, "from": 0.0, "to": 1.0}));
+        assert!(matches!(&err, DesignError::BadSpec { field, .. } if field == "specs.sensitivity.from"), "{err}");
+        // The extremes of the ranges are accepted.
+        let mut v = paper_value();
+        v["specs"]["frequencies"] = serde_json::json!([1e-4, 1.0, 1e6]);
+        v["controller"]["num"] = serde_json::json!([1e-100, 1e100]);
+        v["controller"]["den"] = serde_json::json!([1.0, 1e100]);
+        Design::from_json(&v.to_string()).unwrap();
     }
 
     // Regression (fuzzing): serde's derived structs read an array of the values in field order,

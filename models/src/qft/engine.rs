@@ -296,7 +296,7 @@ fn dense_violation(
     specs: &Specs,
     reserve: f64,
 ) -> Option<(f64, BoundKind, f64)> {
-    let Some(tracking) = tracking.filter(|_| dense.stability_met && dense.unstable == 0) else {
+    let Some(tracking) = tracking.filter(|_| dense.m_bound_met && dense.unstable_plants == 0) else {
         return Some((dense.worst_m_frequency, BoundKind::Stability, crate::lti::tf::db(dense.worst_m / specs.m)));
     };
     if let Some(r) = dense.weighted.iter().find(|r| !r.met) {
@@ -957,7 +957,7 @@ fn design_with_reserve(
         let full = analyze(plants, nominal, &with_frequencies(&controller, &unity, specs, freqs), dense);
         // The tracking sweep only once the loop is robustly stable: a stability correction
         // reshapes the loop anyway.
-        let tracking = (full.stability_met && full.unstable == 0).then(|| {
+        let tracking = (full.m_bound_met && full.unstable_plants == 0).then(|| {
             let k = with_frequencies(&controller, &unity, specs, &tracking_grid);
             analyze(plants, nominal, &k, &dense[..2])
         });
@@ -970,7 +970,7 @@ fn design_with_reserve(
         }
         // An unstable plant the bounds did not see joins the stability witnesses (see
         // `search`); the nominal is one already, so its instability is a frequency's to correct.
-        if full.unstable > 0 {
+        if full.unstable_plants > 0 {
             let clock = Instant::now();
             let unstable = plants.par_iter().position_first(|p| !p.tf().feedback_is_stable(&controller));
             time.verify += clock.elapsed().as_secs_f64();
@@ -1082,7 +1082,7 @@ pub fn fit_prefilter(
 /// stays within the bounds on the dense grid too.
 fn verified(a: &Analysis, specs: &Specs, dense_w: f64, dense_excess: f64) -> Result<(), QftDesignError> {
     let fail = |frequency, bound, value, limit| Err(QftDesignError::Verification { frequency, bound, value, limit });
-    if !a.stability_met || a.unstable > 0 {
+    if !a.m_bound_met || a.unstable_plants > 0 {
         return fail(a.worst_m_frequency, BoundKind::Stability, a.worst_m, specs.m);
     }
     if let Some(r) = a.weighted.iter().find(|r| !r.met) {
@@ -1261,8 +1261,8 @@ mod tests {
         let point = UncertaintyBox::from_toml_str(&text).unwrap();
         assert_eq!(point.range(Param::Ksp).min, point.range(Param::Ksp).max);
         let o = design(&point, &Specs::paper(), &Options::default()).expect("a design for one plant");
-        assert!(o.analysis.tracking_met && o.analysis.within_bounds && o.analysis.stability_met);
-        assert_eq!(o.analysis.unstable, 0);
+        assert!(o.analysis.tracking_met && o.analysis.within_bounds && o.analysis.m_bound_met);
+        assert_eq!(o.analysis.unstable_plants, 0);
     }
 
     #[test]

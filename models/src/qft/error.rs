@@ -33,8 +33,26 @@ pub enum DesignError {
     #[error("design file: {0}")]
     Lti(#[from] LtiError),
     /// A spec value is out of its allowed range.
-    #[error("design file: `{field}` is {value}; it must be {allowed}")]
+    #[error("design file: `{field}` is {value:?}; it must be {allowed}")]
     BadSpec { field: String, value: f64, allowed: String },
+    /// An array holds more values than the reader allows: `len` of at most `max`. Bounds the
+    /// work a design file can ask for (a controller of order 100 takes minutes to analyse).
+    #[error("design file: `{field}` has {len} {what}; at most {max} are allowed ({why})")]
+    TooLong { field: String, len: usize, max: usize, what: String, why: String },
+    /// A coefficient outside `[COEFFICIENT_MIN, COEFFICIENT_MAX]` in magnitude (0 aside): its
+    /// products in the loop polynomials would overflow or underflow.
+    #[error(
+        "design file: `{field}` is {value:e}; a coefficient must be 0 or of magnitude between {min:e} and {max:e} \
+         (scale num and den together: the transfer function is the same)"
+    )]
+    Coefficient { field: String, value: f64, min: f64, max: f64 },
+    /// The frequency response of a transfer function is not finite at `frequency` (a pole on the
+    /// imaginary axis there).
+    #[error(
+        "design file: `{field}` has no finite response at {frequency} rad/s (a pole on the imaginary axis); \
+         move the pole off the axis"
+    )]
+    NoResponse { field: String, frequency: f64 },
 }
 
 /// ` at `field`` for a non-empty JSON path, for [`DesignError`]'s messages.

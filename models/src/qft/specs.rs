@@ -6,8 +6,13 @@
 use serde::Serialize;
 
 use crate::lti::poly::Poly;
-use crate::lti::tf::Tf;
+use crate::lti::tf::{Tf, logspace};
 use crate::qft::bounds::{BoundKind, PointSpec};
+
+/// The dense frequency grid of the analysis: `n` log-spaced points from 0.01 to 1000 rad/s.
+pub fn dense_grid(n: usize) -> Vec<f64> {
+    logspace(0.01, 1000.0, n)
+}
 
 /// The paper's design frequencies in rad/s (its text's "15" is "1, 5").
 pub const PAPER_FREQUENCIES: [f64; 10] = [0.01, 0.05, 0.1, 0.5, 1.0, 5.0, 10.0, 50.0, 70.0, 100.0];
