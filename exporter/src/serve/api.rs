@@ -1,7 +1,9 @@
 //! The routes of `qft serve`'s JSON API. A route that takes a design takes a design file's JSON
 //! (`{"controller", "prefilter", "specs"}`, descending powers of s), read by the same reader as
 //! `qft --design`, so a bad field gets the program's own message. Work that takes longer than a
-//! few milliseconds runs off the server's threads (`spawn_blocking`), on rayon's.
+//! few milliseconds runs off the server's threads (`spawn_blocking`), on rayon's, one request at
+//! a time and within the request time limit ([`computed`]): past it the answer is 503, and a
+//! request whose client goes away stops its work.
 //!
 //! | route | body | answer |
 //! |---|---|---|
@@ -11,10 +13,13 @@
 //! | `POST /api/response` | design | nominal `|T|`, `|F T|`, `|Bu|`, `|Bl|` (dB) and the 1000 N step (`qft step --json`) |
 //! | `POST /api/design` | `{"structure", "seed", "budget"}` (each optional) | `{"design", "outcome"}` (`qft design`'s file and `--json` summary), or 422 `{"error", "outcome"}` |
 //! | `POST /api/prefilter` | design | `{"prefilter", "order"}`: the engine's prefilter fit for the design's K, or 422 |
-//! | `POST /api/export?folder=NAME` | design | `{"paths"}`: FMUs, SSPs, Modelica, report under `--out/NAME` |
+//! | `POST /api/export?folder=NAME[&overwrite=true]` | design | `{"paths"}`: FMUs, SSPs, Modelica, report under `--out/NAME`; an existing folder is 409 `{"error", "exists": true}` unless `overwrite=true` |
+//!
+//! Every request needs the token and every POST `Content-Type: application/json` ([`super::guard`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use axum::Json;
 use axum::body::Bytes;
@@ -22,7 +27,7 @@ use axum::extract::{Query, State};
 use axum::http::StatusCode;
 use models::lti::tf::logspace;
 use models::qft::QftDesignError;
-use models::qft::analysis::{analyze as analysis, dense_grid};
+use models::qft::analysis::{analyze_unless, dense_grid};
 use models::qft::design::Design;
 use models::qft::engine::{self, BUDGET, Options};
 use serde::Deserialize;
@@ -32,6 +37,7 @@ use super::{ApiError, Session};
 use crate::cmd::design::{StructureArg, failure_json, summary_json};
 use crate::cmd::export::Part;
 use crate::cmd::plant::ranges_json;
+use crate::write::output::{Staged, WriteError, write_error};
 
 type Shared = State<Arc<Session>>;
 type Answer = Result<Json<Value>, ApiError>;
@@ -42,12 +48,55 @@ fn design_of(body: &Bytes) -> Result<Design, ApiError> {
     Design::from_json(text).map_err(ApiError::bad)
 }
 
-/// Runs `work` on a blocking thread (rayon does the parallel part).
-async fn blocking<T: Send + 'static>(work: impl FnOnce() -> T + Send + 'static) -> Result<T, ApiError> {
-    tokio::task::spawn_blocking(work).await.map_err(|e| ApiError {
-        status: StatusCode::INTERNAL_SERVER_ERROR,
-        ..ApiError::bad(format!("the computation failed: {e}"))
-    })
+/// Sets its flag when dropped: a request's future is dropped when its client goes away (or the
+/// server stops), and the work it started sees the flag and stops.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Runs `work` on a blocking thread (rayon does the parallel part) once the computations queued
+/// before it are done ([`Session::queue`]), within the session's time limit. `work` gets the flag
+/// that asks it to stop, set when the request is dropped or the time limit passes, and returns
+/// `None` if it stopped on it. The queue's turn goes with the work, so it passes on only when
+/// the work has really stopped.
+async fn computed<T: Send + 'static>(
+    s: &Arc<Session>,
+    work: impl FnOnce(Arc<AtomicBool>) -> Option<T> + Send + 'static,
+) -> Result<T, ApiError> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let _on_drop = CancelOnDrop(cancel.clone());
+    let flag = cancel.clone();
+    let run = async move {
+        let turn = s.queue.clone().acquire_owned().await.expect("the queue is never closed");
+        tokio::task::spawn_blocking(move || {
+            let _turn = turn;
+            work(flag)
+        })
+        .await
+    };
+    match tokio::time::timeout(s.time_limit, run).await {
+        Ok(Ok(Some(value))) => Ok(value),
+        Ok(Ok(None)) | Err(_) => {
+            cancel.store(true, Ordering::Relaxed);
+            Err(ApiError {
+                status: StatusCode::SERVICE_UNAVAILABLE,
+                ..ApiError::bad(format!(
+                    "the request took longer than the server's time limit ({} s, its wait for earlier \
+                     requests included) and was stopped; try again, or start qft serve with a larger \
+                     --request-time-limit",
+                    s.time_limit.as_secs_f64()
+                ))
+            })
+        }
+        Ok(Err(e)) => Err(ApiError {
+            status: StatusCode::INTERNAL_SERVER_ERROR,
+            ..ApiError::bad(format!("the computation failed: {e}"))
+        }),
+    }
 }
 
 /// A design as its file's JSON object.
@@ -74,9 +123,11 @@ pub async fn nominal_loop(State(s): Shared, body: Bytes) -> Answer {
 /// `POST /api/analyze`: over the 3^10 grid and 2000 dense frequencies, as `qft analyze --json`.
 pub async fn analyze(State(s): Shared, body: Bytes) -> Answer {
     let d = design_of(&body)?;
-    let _turn = s.analyses.acquire().await.expect("the semaphore is never closed");
     let session = s.clone();
-    let a = blocking(move || analysis(&session.plants, &session.nominal, &d, &dense_grid(2000))).await?;
+    let a = computed(&s, move |cancel| {
+        analyze_unless(&session.plants, &session.nominal, &d, &dense_grid(2000), &cancel)
+    })
+    .await?;
     Ok(Json(json_of(a)))
 }
 
@@ -123,8 +174,20 @@ pub async fn design(State(s): Shared, body: Bytes) -> Answer {
     // The engine checks the options (a budget below its least, ...) before any work: a bad one
     // is the request's fault.
     let budget = r.budget.unwrap_or(BUDGET);
-    let options = Options { structure: structure.0, seed: r.seed.unwrap_or(0), budget, ..Options::default() };
-    let outcome = blocking(move || engine::design(&s.uncertainty, &s.design.specs, &options)).await?;
+    let options = Options {
+        structure: structure.0,
+        seed: r.seed.unwrap_or(0),
+        budget,
+        time_limit: s.time_limit.as_secs_f64(),
+        ..Options::default()
+    };
+    let session = s.clone();
+    let outcome = computed(&s, move |cancel| {
+        let options = Options { cancel: Some(cancel.clone()), ..options };
+        let outcome = engine::design(&session.uncertainty, &session.design.specs, &options);
+        (!cancel.load(Ordering::Relaxed)).then_some(outcome)
+    })
+    .await?;
     match outcome {
         Ok(o) => Ok(Json(json!({ "design": design_value(&o.design), "outcome": summary_json(&o) }))),
         Err(e @ QftDesignError::BadOption { .. }) => Err(ApiError::bad(e)),
@@ -135,7 +198,11 @@ pub async fn design(State(s): Shared, body: Bytes) -> Answer {
 /// `POST /api/prefilter`: the engine's prefilter step for the design's controller.
 pub async fn prefilter(State(s): Shared, body: Bytes) -> Answer {
     let d = design_of(&body)?;
-    let fit = blocking(move || engine::fit_prefilter(&s.plants, &s.nominal, &d.controller, &d.specs, 3)).await?;
+    let session = s.clone();
+    let fit = computed(&s, move |_| {
+        Some(engine::fit_prefilter(&session.plants, &session.nominal, &d.controller, &d.specs, 3))
+    })
+    .await?;
     let fit = fit.map_err(ApiError::unmet)?;
     Ok(Json(json!({ "prefilter": fit.prefilter.to_data(), "order": fit.order })))
 }
@@ -145,6 +212,12 @@ pub async fn prefilter(State(s): Shared, body: Bytes) -> Answer {
 #[serde(deny_unknown_fields)]
 pub struct ExportQuery {
     folder: String,
+    /// Replace an existing folder of that name (else 409).
+    #[serde(default)]
+    overwrite: bool,
+    /// The token may come in the query ([`super::guard`]); it is checked there.
+    #[serde(default, rename = "token")]
+    _token: Option<String>,
 }
 
 /// `folder` as a folder of `out`: one plain name (letters, digits, `.`, `_`, `-`; not `.` or `..`).
@@ -153,6 +226,7 @@ fn export_folder(out: &Path, folder: &str) -> Result<PathBuf, ApiError> {
         && folder.len() <= 64
         && folder != "."
         && folder != ".."
+        && !folder.starts_with(".qft-")
         && folder.chars().all(|c| c.is_ascii_alphanumeric() || "._-".contains(c));
     if !plain {
         return Err(ApiError::bad(format!(
@@ -163,21 +237,66 @@ fn export_folder(out: &Path, folder: &str) -> Result<PathBuf, ApiError> {
     Ok(out.join(folder))
 }
 
-/// `POST /api/export?folder=NAME`: every part of the design, as `qft export`.
+/// Refuses an export into `target` when it is a symbolic link (never followed), or exists and
+/// `overwrite` is not set (409, with `"exists": true` so that the page can ask).
+fn export_target_free(target: &Path, folder: &str, overwrite: bool) -> Result<(), ApiError> {
+    let Ok(meta) = std::fs::symlink_metadata(target) else { return Ok(()) };
+    if meta.file_type().is_symlink() {
+        return Err(ApiError::bad(format!(
+            "folder: {folder:?} in --out is a symbolic link; exports never follow links: give another name"
+        )));
+    }
+    if !meta.is_dir() {
+        return Err(ApiError {
+            status: StatusCode::CONFLICT,
+            ..ApiError::bad(format!("folder: {folder:?} in --out is a file; give another name"))
+        });
+    }
+    if !overwrite {
+        return Err(ApiError {
+            status: StatusCode::CONFLICT,
+            exists: true,
+            ..ApiError::bad(format!(
+                "folder: {folder:?} already exists in --out; give another name, or overwrite=true to replace it whole"
+            ))
+        });
+    }
+    Ok(())
+}
+
+/// `POST /api/export?folder=NAME`: every part of the design, as `qft export`, written into a
+/// staged folder inside `--out` and moved into place whole ([`Staged`]).
 pub async fn export(
     State(s): Shared,
     query: Result<Query<ExportQuery>, axum::extract::rejection::QueryRejection>,
     body: Bytes,
 ) -> Answer {
+    static EXPORTS: AtomicUsize = AtomicUsize::new(0);
     let Query(q) = query.map_err(|e| ApiError::bad(format!("query: {e}; give ?folder=NAME")))?;
     let d = design_of(&body)?;
-    let dir = export_folder(&s.out, &q.folder)?;
-    let written = blocking(move || -> Result<Vec<PathBuf>, String> {
-        let parts = Part::ALL.iter().map(|p| p.write_design(&d, &s.uncertainty, &dir).map_err(|e| e.to_string()));
-        Ok(parts.collect::<Result<Vec<_>, _>>()?.concat())
+    let target = export_folder(&s.out, &q.folder)?;
+    export_target_free(&target, &q.folder, q.overwrite)?;
+    let session = s.clone();
+    let written = computed(&s, move |cancel| {
+        let staged = Staged::new(&session.out, &format!("export-{}", EXPORTS.fetch_add(1, Ordering::Relaxed)));
+        let written = staged.and_then(|staged| {
+            let dir = staged.path().join(&q.folder);
+            std::fs::create_dir(&dir).map_err(write_error(&dir))?;
+            let mut written = Vec::new();
+            for part in Part::ALL {
+                if cancel.load(Ordering::Relaxed) {
+                    return Ok(None);
+                }
+                let paths = part.write_design(&d, &session.uncertainty, &dir)?;
+                written.extend(paths.into_iter().map(|p| target.join(p.strip_prefix(&dir).unwrap_or(&p))));
+            }
+            staged.publish(&[q.folder.as_str()])?;
+            Ok(Some(written))
+        });
+        written.transpose()
     })
     .await?
-    .map_err(|message| ApiError { status: StatusCode::INTERNAL_SERVER_ERROR, ..ApiError::bad(message) })?;
+    .map_err(|e: WriteError| ApiError { status: StatusCode::INTERNAL_SERVER_ERROR, ..ApiError::bad(e) })?;
     Ok(Json(json!({ "paths": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>() })))
 }
 

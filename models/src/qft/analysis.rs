@@ -8,6 +8,8 @@
 //! closed form ([`Plant::freqresp`]) against a precomputed `K(jw)`, and `|T|^2` is
 //! compared without square roots or logarithms, which keeps the full 59049 x 2000 sweep fast.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -160,6 +162,18 @@ impl DenseLoop {
 /// Analyses `design` over `plants`; `nominal` gives the crossover and bandwidth, `dense` the
 /// frequencies of the stability check.
 pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]) -> Analysis {
+    analyze_unless(plants, nominal, design, dense, &AtomicBool::new(false)).expect("nothing cancels it")
+}
+
+/// [`analyze`], given up (`None`) once `cancel` is set, which it checks before each chunk of
+/// plants: how `qft serve` stops the work of a client that went away.
+pub fn analyze_unless(
+    plants: &[Plant],
+    nominal: &Plant,
+    design: &Design,
+    dense: &[f64],
+    cancel: &AtomicBool,
+) -> Option<Analysis> {
     let specs = &design.specs;
     let freqs = &specs.frequencies;
     let k_design: Vec<Complex64> = freqs.iter().map(|&w| design.controller.freqresp(w)).collect();
@@ -169,6 +183,9 @@ pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]
     let ext = plants
         .par_chunks(256)
         .map(|chunk| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
             let mut e = Extremes::new(freqs.len());
             let mut poles = Vec::new();
             for p in chunk {
@@ -179,9 +196,9 @@ pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]
                 }
                 e.unstable += usize::from(!closed_loop_stable(p, &design.controller, &mut poles));
             }
-            e
+            Some(e)
         })
-        .reduce(|| Extremes::new(freqs.len()), Extremes::merge);
+        .try_reduce(|| Extremes::new(freqs.len()), |a, b| Some(a.merge(b)))?;
 
     let to_db = |v: &[f64]| v.iter().map(|&x| 10.0 * x.log10()).collect::<Vec<_>>();
     let (cl_max_db, cl_min_db) = (to_db(&ext.cl_max), to_db(&ext.cl_min));
@@ -193,8 +210,12 @@ pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]
     let within_bounds = (0..freqs.len()).all(|i| pf_max_db[i] <= upper_db[i] && pf_min_db[i] >= lower_db[i]);
     let worst_m = ext.worst_t2.sqrt();
     let nominal_loop = nominal.tf().series(&design.controller);
-    let weighted = specs.weighted.iter().map(|spec| weighted(plants, design, spec, dense)).collect();
-    Analysis {
+    let weighted = specs
+        .weighted
+        .iter()
+        .map(|spec| (!cancel.load(Ordering::Relaxed)).then(|| weighted(plants, design, spec, dense)))
+        .collect::<Option<Vec<_>>>()?;
+    Some(Analysis {
         plants: plants.len(),
         frequencies: freqs.clone(),
         tracking_met: spread_db.iter().zip(&allowed_db).all(|(s, a)| s <= a),
@@ -216,7 +237,7 @@ pub fn analyze(plants: &[Plant], nominal: &Plant, design: &Design, dense: &[f64]
         crossover_rad_s: first_crossing(&nominal_loop, dense, 0.0),
         bandwidth_rad_s: first_crossing(&nominal_loop.feedback(&Tf::gain(1.0)), dense, -3.0),
         weighted,
-    }
+    })
 }
 
 /// The plants' largest `|X|` against `spec` at its frequencies. With `G = g/den` and

@@ -39,7 +39,7 @@ use crate::qft::specs::{Specs, Weighted, WeightedSpec, dense_grid};
 /// The highest order (degree of `num` or `den`) of any transfer function of a design file. The
 /// richest structure of the library is of order 7; the analysis's cost grows with the order
 /// cubed (closed-loop poles of every plant), and order 100 takes minutes.
-pub const MAX_ORDER: usize = 20;
+pub const MAX_ORDER: usize = 12;
 
 /// The most design frequencies a file may give (each adds a template and its bounds).
 pub const MAX_FREQUENCIES: usize = 64;

@@ -34,6 +34,8 @@
 //! is polished ([`design`] tells each step). The outcome says which structure and reserve the
 //! design was made with, and every structure tried with its cost.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -117,6 +119,9 @@ pub struct Options {
     /// Corrections allowed after the first shaping; with 0, any violation the dense check finds
     /// is an error.
     pub max_corrections: usize,
+    /// Set by another thread to stop the design early (it then ends as not found, stopped by
+    /// [`Stop::Cancelled`]): `qft serve` sets it when the client goes away.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Default for Options {
@@ -134,6 +139,7 @@ impl Default for Options {
             reserve: 0.2,
             pair: None,
             max_corrections: 30,
+            cancel: None,
         }
     }
 }
@@ -408,13 +414,14 @@ pub fn restart_seed(seed: u64, structure: usize, restart: usize) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The work budget: score evaluations used and allowed, and the time limit.
+/// The work budget: score evaluations used and allowed, the time limit and the caller's cancel.
 #[derive(Debug)]
 struct Work {
     used: usize,
     limit: usize,
     deadline: Instant,
     timed_out: bool,
+    cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Work {
@@ -422,13 +429,19 @@ impl Work {
         self.limit.saturating_sub(self.used)
     }
 
+    fn cancelled(&self) -> bool {
+        self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
     /// True when no search can run any more.
     fn spent(&self) -> bool {
-        self.remaining() == 0 || self.timed_out || Instant::now() > self.deadline
+        self.remaining() == 0 || self.timed_out || Instant::now() > self.deadline || self.cancelled()
     }
 
     fn stopped(&self) -> Option<Stop> {
-        if self.timed_out || Instant::now() > self.deadline {
+        if self.cancelled() {
+            Some(Stop::Cancelled)
+        } else if self.timed_out || Instant::now() > self.deadline {
             Some(Stop::TimeLimit)
         } else if self.remaining() < MIN_SEARCH {
             Some(Stop::Budget)
@@ -508,7 +521,7 @@ impl<'a> Run<'a> {
             o,
             reserve_bounds: Default::default(),
             time,
-            work: Work { used: 0, limit: o.budget, deadline, timed_out: false },
+            work: Work { used: 0, limit: o.budget, deadline, timed_out: false, cancel: o.cancel.clone() },
             start,
             tried: Vec::new(),
             generations: 0,
@@ -922,6 +935,7 @@ fn design_with_reserve(
     let freqs = &specs.frequencies;
     let range = search_range(specs);
     let mut settings = Settings::for_dimension(structure.dimension(), seed, 0, Some(work.deadline));
+    settings.cancel = work.cancel.clone();
     settings.population *= population;
     settings.greedy = greedy;
     let mut population: Vec<Vec<f64>> =

@@ -74,6 +74,7 @@ fn advice(stopped: Option<Stop>) -> &'static str {
     match stopped {
         Some(Stop::Budget) => "the whole budget was spent: give a larger --budget or a richer structure",
         Some(Stop::TimeLimit) => "stopped by the time limit: give a larger --time-limit or a richer structure",
+        Some(Stop::Cancelled) => "cancelled before the budget was spent",
         None => "every search converged before the budget ran out: give a richer structure",
     }
 }

@@ -39,6 +39,8 @@
 //! on one thread and the scores computed on all ([`rayon`]); a score depends on the shape alone,
 //! so a seed gives the same result bit for bit on any number of threads.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use num_complex::Complex64;
@@ -294,7 +296,7 @@ fn least_violation(sets: &[Vec<Interval>], stabilizing: bool) -> Score {
 }
 
 /// Settings of one search.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Settings {
     pub seed: u64,
     /// Points in the population.
@@ -313,6 +315,9 @@ pub struct Settings {
     pub evaluations: usize,
     /// Stop (with the best so far) once past this instant: the outer cap in seconds.
     pub deadline: Option<Instant>,
+    /// Stop (with the best so far) once this flag is set: a caller that no longer wants the
+    /// answer (`qft serve` when its client goes away).
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Settings {
@@ -327,6 +332,7 @@ impl Settings {
             tolerance: 1e-3,
             evaluations,
             deadline,
+            cancel: None,
         }
     }
 }
@@ -339,6 +345,8 @@ pub enum Stop {
     Budget,
     /// The time limit ([`Settings::deadline`]) passed.
     TimeLimit,
+    /// The caller set [`Settings::cancel`].
+    Cancelled,
 }
 
 /// The result of a search.
@@ -383,6 +391,10 @@ pub fn search(problem: &Problem, start: &[Vec<f64>], settings: &Settings) -> Sea
         }
         if settings.deadline.is_some_and(|t| Instant::now() > t) {
             stopped = Some(Stop::TimeLimit);
+            break;
+        }
+        if settings.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+            stopped = Some(Stop::Cancelled);
             break;
         }
         let best = population[best_of(&scores)].clone();
