@@ -27,11 +27,11 @@ QFT = ROOT / "target" / "release" / "qft"
 
 def start(out):
     p = subprocess.Popen([str(QFT), "serve", "--port", "0", "--out", str(out)], stdout=subprocess.PIPE, text=True)
-    host, port = re.search(r"http://([\d.]+):(\d+)/", p.stdout.readline()).groups()
-    return p, host, int(port)
+    host, port, token = re.search(r"http://([\d.]+):(\d+)/\?token=(\w+)", p.stdout.readline()).groups()
+    return p, host, int(port), token
 
 
-def clients(host, port, body, requests, count):
+def clients(host, port, token, body, requests, count):
     """Latencies (s) of `requests` POSTs shared among `count` keep-alive clients, and the errors."""
     latencies, errors, lock = [], [], threading.Lock()
     left = [requests]
@@ -44,7 +44,7 @@ def clients(host, port, body, requests, count):
                     return
                 left[0] -= 1
             start = time.perf_counter()
-            conn.request("POST", "/api/analyze", body=body, headers={"Content-Type": "application/json"})
+            conn.request("POST", "/api/analyze", body=body, headers={"Content-Type": "application/json", "X-Qft-Token": token})
             r = conn.getresponse()
             answer = r.read()
             elapsed = time.perf_counter() - start
@@ -74,12 +74,12 @@ def main():
     import hydraulic_qft as h
 
     with tempfile.TemporaryDirectory() as out:
-        server, host, port = start(Path(out))
+        server, host, port, token = start(Path(out))
         try:
             body = json.dumps(h.Design.paper().data)
-            alone, _ = clients(host, port, body, 10, 1)
+            alone, _ = clients(host, port, token, body, 10, 1)
             t0 = time.perf_counter()
-            latencies, errors = clients(host, port, body, args.requests, args.clients)
+            latencies, errors = clients(host, port, token, body, args.requests, args.clients)
             wall = time.perf_counter() - t0
         finally:
             server.send_signal(signal.SIGINT)

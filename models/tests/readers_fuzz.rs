@@ -25,8 +25,11 @@
 //! a value of the same kind: a number for a number, a string equal to the unit for a unit, an
 //! object with the same keys for an object); whatever is accepted is valid (finite numbers,
 //! positive or non-negative as the physics asks, min <= nominal <= max; non-zero polynomials, a
-//! proper controller and prefilter, ascending positive frequencies, a positive M) and written back
-//! (`to_toml`, `to_json`) reads again as the same value.
+//! proper controller and prefilter, ascending frequencies within `FREQUENCY_RANGE`, non-zero
+//! coefficients within `COEFFICIENT_RANGE`, a finite response on the check grid, a positive M)
+//! and written back (`to_toml`, `to_json`) reads again as the same value. Extreme values (0,
+//! subnormals, `f64::MAX`, 1e400) in every numeric field come from the token and coefficient
+//! strategies; `tests/python/test_command_fuzz.py` runs such files through the commands.
 //!
 //! Every property runs from a fixed seed ([`SEED`]) with a fixed number of cases, given with each
 //! test (140 000 in all: 20 000 texts and 10 000 splices for each reader, 30 000 mutations of
@@ -42,10 +45,10 @@ use models::lti::tf::Tf;
 use models::plant::PlantError;
 use models::plant::{Param, UncertaintyBox};
 use models::qft::design::{COEFFICIENT_RANGE, Design, FREQUENCY_RANGE};
-use num_complex::Complex64;
 use models::qft::engine::{Options, design};
 use models::qft::specs::{Specs, Weighted, WeightedSpec};
 use models::qft::{DesignError, QftDesignError};
+use num_complex::Complex64;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};

@@ -5,6 +5,12 @@ request bodies that must never bring it down, Ctrl-C, and the page driven in hea
 (selenium with Debian's chromium-driver): drawn, edited, designed automatically and exported,
 the exported FMUs validated by fmpy. The page's screenshot is kept as
 target/test-artifacts/serve.png.
+
+And as an attacker's page and a careless client meet it (issue 23): another Host, no token, a
+cross-origin "simple" POST, a symlink in --out, an existing export folder, a controller of order
+1000, abandoned slow requests, sockets that never finish, Ctrl-C mid-analysis, memory over 200
+mixed requests, extreme numbers in every numeric field of the design, and the same design
+asked for by four clients at once.
 """
 
 import json
@@ -12,7 +18,9 @@ import random
 import re
 import shutil
 import signal
+import socket
 import subprocess
+import threading
 import time
 import urllib.error
 import urllib.request
@@ -20,6 +28,7 @@ import urllib.request
 import pytest
 
 import fmu_support as fs
+from design_fuzz import EXTREMES, numeric_paths, weighted_design, with_value
 import screenshots
 
 import hydraulic_qft as h
@@ -28,23 +37,31 @@ ARTIFACTS = fs.REPO / "target" / "test-artifacts"
 
 
 class Server:
-    """`qft serve --port 0 --out OUT`, its address read from what it prints."""
+    """`qft serve --port 0 --out OUT`, its address and token read from what it prints."""
 
-    def __init__(self, out):
+    def __init__(self, out, *flags):
         self.out = out
-        self.process = subprocess.Popen([str(fs.qft_path()), "serve", "--port", "0", "--out", str(out)],
+        self.process = subprocess.Popen([str(fs.qft_path()), "serve", "--port", "0", "--out", str(out), *flags],
                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         line = self.process.stdout.readline()
-        match = re.search(r"http://(127\.0\.0\.1:\d+)/", line)
+        match = re.search(r"http://(127\.0\.0\.1:(\d+))/\?token=([0-9a-f]+) ", line)
         assert match, f"qft serve printed {line!r}; stderr: {self.process.stderr.read() if not line else ''}"
-        self.url = f"http://{match[1]}"
+        self.hostport, self.port, self.token = match[1], int(match[2]), match[3]
+        self.url = f"http://{self.hostport}"
+        self.page = f"{self.url}/?token={self.token}"
 
-    def request(self, path, body=None, raw=None):
-        """(status, answer JSON or text) of GET `path`, or POST of `body` (JSON) or `raw` bytes."""
+    def request(self, path, body=None, raw=None, headers=None, token=True, timeout=300):
+        """(status, answer JSON or text) of GET `path`, or POST of `body` (JSON) or `raw` bytes, with
+        the token and a JSON content type unless `token` is false or `headers` replaces them."""
         data = raw if raw is not None else (None if body is None else json.dumps(body).encode())
-        req = urllib.request.Request(self.url + path, data=data, method="GET" if data is None else "POST")
+        sent = {"X-Qft-Token": self.token} if token else {}
+        if data is not None:
+            sent["Content-Type"] = "application/json"
+        sent.update(headers or {})
+        req = urllib.request.Request(self.url + path, data=data, method="GET" if data is None else "POST",
+                                     headers=sent)
         try:
-            with urllib.request.urlopen(req, timeout=300) as r:
+            with urllib.request.urlopen(req, timeout=timeout) as r:
                 status, text = r.status, r.read().decode()
         except urllib.error.HTTPError as e:
             status, text = e.code, e.read().decode()
@@ -52,6 +69,15 @@ class Server:
             return status, json.loads(text)
         except json.JSONDecodeError:
             return status, text
+
+    def raw_post(self, path, body):
+        """A socket that has sent a whole POST of `body` (JSON) with the token, not yet read."""
+        data = json.dumps(body).encode()
+        s = socket.create_connection(("127.0.0.1", self.port))
+        head = (f"POST {path} HTTP/1.1\r\nHost: {self.hostport}\r\nX-Qft-Token: {self.token}\r\n"
+                f"Content-Type: application/json\r\nContent-Length: {len(data)}\r\n\r\n")
+        s.sendall(head.encode() + data)
+        return s
 
     def stop(self):
         self.process.send_signal(signal.SIGINT)
@@ -150,8 +176,8 @@ def test_bad_design_options_and_oversized_bodies(server):
         assert status == 400 and named in answer["error"], (body, answer)
     status, answer = server.request("/api/design", raw=b'{"budget": 1e999}')
     assert status == 400 and answer["error"].startswith("budget: "), answer
-    status, _ = server.request("/api/analyze", raw=b" " * (64 * 1024 + 1))
-    assert status == 413
+    status, answer = server.request("/api/analyze", raw=b" " * (64 * 1024 + 1))
+    assert status == 413 and "larger than 65536 bytes" in answer["error"], answer
 
 
 def test_exports_stay_under_out(server, tmp_path):
@@ -206,6 +232,204 @@ def test_ctrl_c_stops_the_server_cleanly(tmp_path):
     assert "stopped" in s.process.stdout.read()
 
 
+def test_only_requests_naming_the_server_with_its_token_are_served(server):
+    for path in ["/", "/page.js", "/api/session"]:
+        status, answer = server.request(path, headers={"Host": "evil.example"})
+        assert status == 403 and "Host `evil.example` is not this server" in answer["error"], (path, answer)
+        status, _ = server.request(path, headers={"Host": f"evil.example:{server.port}"})
+        assert status == 403, path
+    assert server.request("/api/session", headers={"Host": f"localhost:{server.port}"})[0] == 200
+    for token in [None, "0" * len(server.token), server.token[:-1]]:
+        headers = {} if token is None else {"X-Qft-Token": token}
+        status, answer = server.request("/api/session", headers=headers, token=False)
+        assert status == 403 and "?token=" in answer["error"], answer
+        status, _ = server.request("/api/export?folder=tokenless", paper_design(), headers=headers, token=False)
+        assert status == 403
+    assert not (server.out / "tokenless").exists()
+    # The page itself is served without the token (it holds no data); its API calls need it.
+    assert server.request("/", token=False)[0] == 200
+    assert server.request(f"/api/session?token={server.token}", token=False)[0] == 200
+
+
+def test_a_cross_origin_simple_post_writes_nothing(server):
+    """What a browser sends for another site's `fetch` without a preflight: text/plain, its Origin."""
+    body = json.dumps(paper_design()).encode()
+    status, answer = server.request("/api/export?folder=attack", raw=body, headers={"Content-Type": "text/plain"})
+    assert status == 415 and "application/json" in answer["error"], answer
+    status, answer = server.request("/api/export?folder=attack", raw=body,
+                                    headers={"Origin": "http://evil.example"})
+    assert status == 403 and "Origin" in answer["error"], answer
+    for route in ["/api/analyze", "/api/design"]:
+        status, _ = server.request(route, raw=body, headers={"Content-Type": "text/plain;charset=UTF-8"})
+        assert status == 415, route
+    assert not (server.out / "attack").exists()
+    # The server's own origin is its page's.
+    status, _ = server.request("/api/loop", paper_design(), headers={"Origin": server.url})
+    assert status == 200
+
+
+def test_every_answer_carries_the_security_headers(server):
+    req = urllib.request.Request(server.url + "/")
+    with urllib.request.urlopen(req, timeout=30) as r:
+        headers = r.headers
+    csp = headers["Content-Security-Policy"]
+    assert "default-src 'none'" in csp and "script-src 'self'" in csp and "frame-ancestors 'none'" in csp, csp
+    assert headers["X-Frame-Options"] == "DENY" and headers["X-Content-Type-Options"] == "nosniff"
+    assert headers["Referrer-Policy"] == "no-referrer"
+
+
+def test_exports_never_follow_a_symlink_and_replace_only_when_asked(server, tmp_path):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (server.out).mkdir(parents=True, exist_ok=True)
+    (server.out / "link").symlink_to(elsewhere, target_is_directory=True)
+    for overwrite in ["", "&overwrite=true"]:
+        status, answer = server.request(f"/api/export?folder=link{overwrite}", paper_design())
+        assert status == 400 and "symbolic link" in answer["error"], answer
+    assert list(elsewhere.iterdir()) == []
+    assert (server.out / "link").is_symlink()
+    status, first = server.request("/api/export?folder=twice", paper_design())
+    assert status == 200, first
+    (server.out / "twice" / "stale.txt").write_text("from an earlier export")
+    status, answer = server.request("/api/export?folder=twice", paper_design())
+    assert status == 409 and answer["exists"] is True and "overwrite=true" in answer["error"], answer
+    assert (server.out / "twice" / "stale.txt").exists()
+    status, second = server.request("/api/export?folder=twice&overwrite=true", paper_design())
+    assert status == 200 and sorted(second["paths"]) == sorted(first["paths"]), second
+    # Replaced whole, and no staging folder left behind.
+    assert not (server.out / "twice" / "stale.txt").exists()
+    assert not [p for p in server.out.iterdir() if p.name.startswith(".qft-")]
+
+
+def order(n):
+    """The paper's design with a stable controller of order `n` (n real poles and zeros)."""
+    d = paper_design()
+    num, den = [2e-3], [1.0]
+    for i in range(n):
+        z = 10 ** (0.15 * i)
+        num = [a + b for a, b in zip(num + [0.0], [0.0] + [x / z for x in num])]
+        den = [a + b for a, b in zip(den + [0.0], [0.0] + [x / (1.5 * z) for x in den])]
+    # Descending powers: the products above were built ascending.
+    d["controller"] = {"num": num[::-1], "den": den[::-1]}
+    return d
+
+
+def test_a_controller_of_order_1000_is_refused_at_once(server):
+    for route in ["/api/loop", "/api/analyze", "/api/response", "/api/prefilter", "/api/export?folder=big"]:
+        d = paper_design()
+        d["controller"]["den"] = [1.0] + [0.0] * 999 + [1.0]
+        t = time.perf_counter()
+        status, answer = server.request(route, d)
+        elapsed = time.perf_counter() - t
+        assert status == 400 and "controller.den" in answer["error"] and "order 12" in answer["error"], answer
+        assert elapsed < 0.1, (route, elapsed)
+    assert not (server.out / "big").exists()
+
+
+def test_abandoned_slow_requests_free_the_queue(server):
+    slow = order(12)  # the largest order the reader takes: seconds of analysis
+    assert server.request("/api/analyze", slow)[0] == 200
+    alone = min(timed(lambda: server.request("/api/analyze", paper_design())) for _ in range(3))
+    for s in [server.raw_post("/api/analyze", slow), server.raw_post("/api/analyze", slow)]:
+        time.sleep(0.2)
+        s.close()
+    after = timed(lambda: server.request("/api/analyze", paper_design()))
+    assert after < 2 * alone, (after, alone)
+
+
+def timed(call):
+    t = time.perf_counter()
+    status, answer = call()
+    assert status == 200, answer
+    return time.perf_counter() - t
+
+
+def test_sockets_that_never_finish_are_closed_while_requests_are_served(server):
+    held = []
+    for i in range(50):
+        s = socket.create_connection(("127.0.0.1", server.port))
+        # Half the headers, or the headers and half the body.
+        s.sendall(b"GET / HTTP/1.1\r\nHost: x" if i % 2 else
+                  f"POST /api/loop HTTP/1.1\r\nHost: {server.hostport}\r\nContent-Length: 100\r\n\r\n{{".encode())
+        held.append(s)
+    start = time.perf_counter()
+    assert server.request("/api/analyze", paper_design())[0] == 200
+    for s in held:
+        s.settimeout(30)
+        while s.recv(4096):
+            pass  # the 408 of a body that never came, then the close
+        s.close()
+    assert time.perf_counter() - start < 30
+
+
+def test_ctrl_c_during_an_analysis_exits_within_2_s(tmp_path):
+    s = Server(tmp_path / "out")
+    client = threading.Thread(target=lambda: s.request("/api/analyze", order(12), timeout=60), daemon=True)
+    client.start()
+    time.sleep(1.0)
+    start = time.perf_counter()
+    assert s.stop() == 0
+    assert time.perf_counter() - start < 2.0
+    assert "stopped" in s.process.stdout.read()
+
+
+def test_memory_stays_bounded_over_200_mixed_requests(tmp_path):
+    psutil = fs.require("psutil")
+    s = Server(tmp_path / "out")
+    rng = random.Random(23)
+    try:
+        for i in range(200):
+            route = rng.choice(["/api/loop", "/api/analyze", "/api/response", "/api/prefilter", "/api/session"])
+            d = order(rng.choice([2, 6, 12])) if rng.random() < 0.3 else paper_design()
+            status, answer = s.request(route, None if route == "/api/session" else d)
+            assert status in (200, 422), (route, answer)
+        status, _ = s.request("/api/design", {"structure": "pdd2", "budget": 20000})
+        assert status in (200, 422)
+        status, _ = s.request("/api/export?folder=m", paper_design())
+        assert status == 200
+        peak = psutil.Process(s.process.pid).memory_info().rss
+        with open(f"/proc/{s.process.pid}/status") as f:
+            hwm = next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmHWM"))
+        assert max(peak, hwm) < 300e6, (peak, hwm)
+    finally:
+        s.stop()
+
+
+def test_the_same_design_request_gives_the_same_answer_under_load(server):
+    ask = {"structure": "pdd2", "seed": 1, "budget": 20000}
+    alone = server.request("/api/design", ask)
+    answers = [None] * 4
+
+    def client(i):
+        answers[i] = server.request("/api/design", ask)
+
+    threads = [threading.Thread(target=client, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for status, answer in answers:
+        assert status == alone[0]
+        strip = lambda a: {k: v for k, v in a.items() if k != "outcome"} if status == 200 else a["outcome"]["kind"]  # noqa: E731
+        assert strip(answer) == strip(alone[1])
+
+
+def test_extreme_numbers_in_every_field_are_classified_by_every_route(server):
+    rng = random.Random(2323)
+    base = weighted_design()
+    routes = ["/api/loop", "/api/analyze", "/api/response", "/api/prefilter"]
+    seen = set()
+    for path in numeric_paths(base):
+        for value in rng.sample(EXTREMES, 3):
+            route = rng.choice(routes)
+            status, answer = server.request(route, with_value(base, path, value), timeout=120)
+            assert status in (200, 400, 422), (route, path, value, status, answer)
+            assert status == 200 or answer["error"], (route, path, value, answer)
+            seen.add(status)
+    assert server.process.poll() is None
+    assert {200, 400} <= seen, seen
+
+
 def browser():
     webdriver = fs.require("selenium.webdriver")
     from selenium.webdriver.chrome.options import Options
@@ -213,6 +437,7 @@ def browser():
 
     options = Options()
     options.binary_location = screenshots.chromium()
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     for flag in ["--headless=new", "--no-sandbox", "--disable-gpu", "--window-size=1400,1100"]:
         options.add_argument(flag)
     driver = shutil.which("chromedriver")
@@ -235,7 +460,7 @@ def test_the_page_shapes_designs_and_exports(server):
     validation = fs.require("fmpy.validation")
     d = browser()
     try:
-        d.get(server.url + "/")
+        d.get(server.page)
         state = lambda: d.execute_script("return document.body.dataset.state")  # noqa: E731
         wait(lambda: state() == "ready", 120, "the first analysis")
         # Read in one script each: the page redraws these elements on every update.
@@ -275,6 +500,9 @@ def test_the_page_shapes_designs_and_exports(server):
         ARTIFACTS.mkdir(parents=True, exist_ok=True)
         shot = ARTIFACTS / "serve.png"
         d.save_screenshot(str(shot))
+        # Under its Content-Security-Policy the page loaded and ran everything it needs.
+        blocked = [e["message"] for e in d.get_log("browser") if "Content Security Policy" in e["message"]]
+        assert blocked == [], blocked
     finally:
         d.quit()
     share, colours = screenshots.drawn(image.open(shot).convert("RGB"))

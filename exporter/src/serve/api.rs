@@ -124,10 +124,9 @@ pub async fn nominal_loop(State(s): Shared, body: Bytes) -> Answer {
 pub async fn analyze(State(s): Shared, body: Bytes) -> Answer {
     let d = design_of(&body)?;
     let session = s.clone();
-    let a = computed(&s, move |cancel| {
-        analyze_unless(&session.plants, &session.nominal, &d, &dense_grid(2000), &cancel)
-    })
-    .await?;
+    let a =
+        computed(&s, move |cancel| analyze_unless(&session.plants, &session.nominal, &d, &dense_grid(2000), &cancel))
+            .await?;
     Ok(Json(json_of(a)))
 }
 

@@ -94,12 +94,13 @@ impl Guard {
     /// Whether the request carries the token (compared in constant time).
     fn token_ok(&self, headers: &HeaderMap, query: Option<&str>) -> bool {
         let header = headers.get(TOKEN_HEADER).and_then(|v| v.to_str().ok());
-        let authorization = headers
-            .get(header::AUTHORIZATION)
-            .and_then(|v| v.to_str().ok())
-            .and_then(|v| v.strip_prefix("token "));
+        let authorization =
+            headers.get(header::AUTHORIZATION).and_then(|v| v.to_str().ok()).and_then(|v| v.strip_prefix("token "));
         let in_query = query.into_iter().flat_map(|q| q.split('&')).find_map(|kv| kv.strip_prefix("token="));
-        [header, authorization, in_query].into_iter().flatten().any(|given| same(given.as_bytes(), self.token.as_bytes()))
+        [header, authorization, in_query]
+            .into_iter()
+            .flatten()
+            .any(|given| same(given.as_bytes(), self.token.as_bytes()))
     }
 }
 
@@ -235,7 +236,8 @@ mod tests {
 
     #[test]
     fn a_fresh_guard_has_a_48_digit_random_token() {
-        let (a, b) = (Guard::new("127.0.0.1:1".parse().unwrap()).unwrap(), Guard::new("127.0.0.1:1".parse().unwrap()).unwrap());
+        let (a, b) =
+            (Guard::new("127.0.0.1:1".parse().unwrap()).unwrap(), Guard::new("127.0.0.1:1".parse().unwrap()).unwrap());
         assert_eq!(a.token.len(), 48);
         assert!(a.token.bytes().all(|c| c.is_ascii_hexdigit()));
         assert_ne!(a.token, b.token);

@@ -400,7 +400,11 @@ fn check_specs(specs: &Specs) -> Result<(), DesignError> {
     }
     for (i, &w) in specs.frequencies.iter().enumerate() {
         let field = format!("specs.frequencies[{i}]");
-        check_frequency(field.clone(), w, if i == 0 { "a frequency" } else { "a frequency greater than the one before" })?;
+        check_frequency(
+            field.clone(),
+            w,
+            if i == 0 { "a frequency" } else { "a frequency greater than the one before" },
+        )?;
         if i > 0 && w <= specs.frequencies[i - 1] {
             let allowed = format!("greater than the frequency before ({} rad/s): ascending", specs.frequencies[i - 1]);
             return Err(DesignError::BadSpec { field, value: w, allowed });
@@ -614,7 +618,9 @@ mod tests {
             Design::from_json(&v.to_string()).unwrap_err()
         };
         let err = refused(&["specs", "frequencies"], serde_json::json!([1e-300, 1e300]));
-        assert!(matches!(&err, DesignError::BadSpec { field, value, .. } if field == "specs.frequencies[0]" && *value == 1e-300));
+        assert!(
+            matches!(&err, DesignError::BadSpec { field, value, .. } if field == "specs.frequencies[0]" && *value == 1e-300)
+        );
         assert!(err.to_string().contains("between 1e-4 and 1e6 rad/s"), "{err}");
         let err = refused(&["specs", "frequencies"], serde_json::json!([1.0, 2e6]));
         assert!(matches!(&err, DesignError::BadSpec { field, .. } if field == "specs.frequencies[1]"), "{err}");
@@ -627,16 +633,22 @@ mod tests {
         let mut den = vec![0.0; 1001];
         den[0] = 1.0;
         let err = refused(&["controller", "den"], serde_json::json!(den));
-        assert!(matches!(&err, DesignError::TooLong { field, len: 1001, max: 21, .. } if field == "controller.den"));
-        assert!(err.to_string().contains("at most 21 are allowed (order 20)"), "{err}");
+        assert!(matches!(&err, DesignError::TooLong { field, len: 1001, max: 13, .. } if field == "controller.den"));
+        assert!(err.to_string().contains("at most 13 are allowed (order 12)"), "{err}");
         let err = refused(&["prefilter", "num"], serde_json::json!([1e308]));
-        assert_eq!(err, DesignError::Coefficient { field: "prefilter.num[0]".into(), value: 1e308, min: 1e-100, max: 1e100 });
+        assert_eq!(
+            err,
+            DesignError::Coefficient { field: "prefilter.num[0]".into(), value: 1e308, min: 1e-100, max: 1e100 }
+        );
         let err = refused(&["specs", "lower", "den"], serde_json::json!([-1e-300, 1.0]));
         assert!(matches!(&err, DesignError::Coefficient { field, .. } if field == "specs.lower.den[0]"), "{err}");
         // 1/(s^2 + 1): poles at +-1j, and 1 rad/s is on the grid the design is checked on.
         let err = refused(&["prefilter"], serde_json::json!({"num": [1.0], "den": [1.0, 0.0, 1.0]}));
         assert_eq!(err, DesignError::NoResponse { field: "prefilter".into(), frequency: 1.0 });
-        let err = refused(&["specs", "sensitivity"], serde_json::json!({"weight": {"num": [2.0], "den": [1.0]}, "from": 0.0, "to": 1.0}));
+        let err = refused(
+            &["specs", "sensitivity"],
+            serde_json::json!({"weight": {"num": [2.0], "den": [1.0]}, "from": 0.0, "to": 1.0}),
+        );
         assert!(matches!(&err, DesignError::BadSpec { field, .. } if field == "specs.sensitivity.from"), "{err}");
         // The extremes of the ranges are accepted.
         let mut v = paper_value();
