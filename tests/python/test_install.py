@@ -38,9 +38,12 @@ def test_installed_qft_exports_working_fmus_from_anywhere_without_cargo(tmp_path
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     (elsewhere / "design.json").write_text(json.dumps(reference["design"]))
-    # Only the system's own folders: no cargo, no rustc.
-    env = {**os.environ, "PATH": "/usr/bin:/bin"}
-    assert shutil.which("cargo", path=env["PATH"]) is None, "cargo is in /usr/bin: the test cannot hide it"
+    # A PATH with no program at all: no cargo, no rustc (Debian's cargo-web, which the win64
+    # build installs, puts one in /usr/bin), nothing qft could call.
+    empty = tmp_path / "no-programs"
+    empty.mkdir()
+    env = {**os.environ, "PATH": str(empty)}
+    assert shutil.which("cargo", path=env["PATH"]) is None
     p = subprocess.run([str(qft), "all", "--design", "design.json", "--out", "out"], cwd=elsewhere, env=env,
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
