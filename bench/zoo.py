@@ -43,7 +43,7 @@ def numpy_verdict(design_file, plant_file, m):
     if ref["worst_m"] > m:
         misses.append(f"worst |T| {ref['worst_m']:.4f} > {m}")
     if ref["unstable_plants"]:
-        misses.append(f"{ref["unstable_plants"]} unstable")
+        misses.append(f"{ref['unstable_plants']} unstable")
     return ("; ".join(misses) or None), ref["worst_m"]
 
 

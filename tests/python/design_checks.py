@@ -78,5 +78,5 @@ def assert_tracking_and_stability(ref, m=M):
 
     assert ref["worst_m"] <= m, f"worst |T| = {ref['worst_m']:.6f} at {ref['worst_m_frequency']:.4g} rad/s > {m}"
     assert ref["unstable_plants"] == 0, (
-        f"{ref["unstable_plants"]} of {ref['plants']} closed loops unstable (largest pole real part {ref['max_pole_real']:.3e})"
+        f"{ref['unstable_plants']} of {ref['plants']} closed loops unstable (largest pole real part {ref['max_pole_real']:.3e})"
     )

@@ -467,7 +467,7 @@ def _print_table(r: dict) -> None:
         )
     t = r["template"]
     print(f"tracking_met {r['tracking_met']}  within_bounds {r['within_bounds']}  m_bound_met {r['m_bound_met']}")
-    print(f"worst |T| {r['worst_m']:.9f} at {r['worst_m_frequency']:.6g} rad/s; unstable plants {r["unstable_plants"]} (max pole real part {r['max_pole_real']:.6g})")
+    print(f"worst |T| {r['worst_m']:.9f} at {r['worst_m_frequency']:.6g} rad/s; unstable plants {r['unstable_plants']} (max pole real part {r['max_pole_real']:.6g})")
     print(f"nominal crossover {r['crossover_rad_s']:.6f} rad/s, -3 dB bandwidth {r['bandwidth_rad_s']:.6f} rad/s")
     print(
         f"template at {t['frequency']} rad/s: {t['gain_db_min']:.4f}..{t['gain_db_max']:.4f} dB, "
