@@ -1,31 +1,129 @@
-//! Embeds the two FMU binaries (`libfmu_plant.so`, `libfmu_controller.so`) in `qft`, so that it
-//! writes working FMUs from any folder and never runs cargo. They come from the folder
-//! `QFT_FMU_BINARIES` names (what `scripts/fmu-binaries` prints: the `dist` profile, glibc 2.17),
-//! or, without it, are built here by cargo with the `dist` profile into `OUT_DIR`, for this
-//! machine's glibc.
+//! Embeds the two FMU binaries (fmu-plant, fmu-controller) for every platform at hand in `qft`,
+//! so that it writes working FMUs from any folder and never runs cargo. They come from the folder
+//! `QFT_FMU_BINARIES` names (what `scripts/fmu-binaries` prints: one subfolder per FMI platform,
+//! `linux64/fmu_plant.so`, `win64/fmu_plant.dll`, `darwin64/fmu_plant.dylib`, ...), or, without
+//! it, are built here by cargo with the `dist` profile into `OUT_DIR`, for this machine only.
+//!
+//! Writes `$OUT_DIR/embedded.rs` (the list `EMBEDDED` of `(platform, stem, extension, bytes)`)
+//! and sets `QFT_FMU_PLATFORMS`, the summary `qft --version` prints: the platforms, the glibc
+//! baseline of linux64 and the architectures of darwin64, read off the binaries themselves.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const PACKAGES: [&str; 2] = ["fmu-plant", "fmu-controller"];
 
+/// The FMI 2.0 platform folders (section 2.1) and their libraries' extensions.
+const PLATFORMS: [(&str, &str); 3] = [("linux64", "so"), ("win64", "dll"), ("darwin64", "dylib")];
+
 fn main() {
     println!("cargo:rerun-if-env-changed=QFT_FMU_BINARIES");
-    let dir = match std::env::var_os("QFT_FMU_BINARIES") {
-        Some(dir) => PathBuf::from(dir),
+    let found: Vec<(&str, PathBuf)> = match std::env::var_os("QFT_FMU_BINARIES") {
+        Some(dir) => from_folder(Path::new(&dir)),
         None => build_here(),
     };
-    for package in PACKAGES {
-        let file = dir.join(format!("lib{}.so", package.replace('-', "_")));
-        assert!(file.is_file(), "{} is missing: run scripts/fmu-binaries, or unset QFT_FMU_BINARIES", file.display());
-        println!("cargo:rerun-if-changed={}", file.display());
+    let mut code =
+        String::from("/// Written by build.rs: `(platform, stem, extension, bytes)` of every embedded library.\n");
+    code.push_str("pub const EMBEDDED: &[(&str, &str, &str, &[u8])] = &[\n");
+    let mut summary = Vec::new();
+    for (platform, ext) in PLATFORMS {
+        let files: Vec<&PathBuf> = found.iter().filter(|(p, _)| *p == platform).map(|(_, f)| f).collect();
+        if files.is_empty() {
+            continue;
+        }
+        for (package, file) in PACKAGES.iter().zip(&files) {
+            println!("cargo:rerun-if-changed={}", file.display());
+            code.push_str(&format!(
+                "    ({platform:?}, {:?}, {ext:?}, include_bytes!({:?})),\n",
+                stem(package),
+                file.display().to_string()
+            ));
+        }
+        let bytes = std::fs::read(files[0]).expect("an embedded binary is readable");
+        summary.push(match platform {
+            "linux64" => format!("linux64 (glibc >= {})", glibc_baseline(&bytes).unwrap_or_else(|| "none".into())),
+            "darwin64" => format!("darwin64 ({})", mach_o_architectures(&bytes).join(" + ")),
+            other => other.to_string(),
+        });
     }
-    println!("cargo:rustc-env=QFT_FMU_DIR={}", dir.display());
+    code.push_str("];\n");
+    let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
+    std::fs::write(out.join("embedded.rs"), code).expect("OUT_DIR is writable");
+    println!("cargo:rustc-env=QFT_FMU_PLATFORMS={}", summary.join(", "));
 }
 
-/// Builds both packages with the `dist` profile into `OUT_DIR`; returns the folder of the
-/// libraries.
-fn build_here() -> PathBuf {
+/// `fmu-plant` -> `fmu_plant`: the library's name as cargo writes it, without `lib`.
+fn stem(package: &str) -> String {
+    package.replace('-', "_")
+}
+
+/// Every platform folder of `dir` that holds both libraries, in [`PACKAGES`]' order.
+fn from_folder(dir: &Path) -> Vec<(&'static str, PathBuf)> {
+    let mut found = Vec::new();
+    for (platform, ext) in PLATFORMS {
+        let files: Vec<PathBuf> =
+            PACKAGES.iter().map(|p| dir.join(platform).join(format!("{}.{ext}", stem(p)))).collect();
+        match files.iter().filter(|f| f.is_file()).count() {
+            0 => {}
+            2 => found.extend(files.into_iter().map(|f| (platform, f))),
+            _ => panic!(
+                "{} holds only one of {PACKAGES:?}: run scripts/fmu-binaries again",
+                dir.join(platform).display()
+            ),
+        }
+    }
+    assert!(
+        !found.is_empty(),
+        "{} holds no FMU binaries: run scripts/fmu-binaries, or unset QFT_FMU_BINARIES",
+        dir.display()
+    );
+    found
+}
+
+/// The highest `GLIBC_x.y` symbol version a Linux library needs (the version strings of its
+/// `.dynstr`; binutils' `objdump -T` lists the same).
+fn glibc_baseline(bytes: &[u8]) -> Option<String> {
+    let needle = b"GLIBC_";
+    let mut best: Option<Vec<u32>> = None;
+    for i in 0..bytes.len().saturating_sub(needle.len()) {
+        if &bytes[i..i + needle.len()] != needle {
+            continue;
+        }
+        let rest = &bytes[i + needle.len()..];
+        let end = rest.iter().position(|b| !(b.is_ascii_digit() || *b == b'.')).unwrap_or(rest.len());
+        let version: Option<Vec<u32>> =
+            std::str::from_utf8(&rest[..end]).ok().and_then(|v| v.split('.').map(|n| n.parse().ok()).collect());
+        if let Some(v) = version.filter(|v| v.len() >= 2) {
+            best = best.max(Some(v));
+        }
+    }
+    best.map(|v| v.iter().map(u32::to_string).collect::<Vec<_>>().join("."))
+}
+
+/// The architectures of a Mach-O library: a universal (fat) file's, or a thin file's one.
+fn mach_o_architectures(bytes: &[u8]) -> Vec<&'static str> {
+    let word_be = |at: usize| bytes.get(at..at + 4).map(|w| u32::from_be_bytes(w.try_into().expect("4 bytes")));
+    let name = |cpu: u32| match cpu {
+        0x0100_0007 => "x86_64",
+        0x0100_000c => "arm64",
+        _ => "other",
+    };
+    match word_be(0) {
+        // FAT_MAGIC: big-endian count, then 20-byte `fat_arch` records starting with the CPU type.
+        Some(0xcafe_babe) => {
+            (0..word_be(4).unwrap_or(0) as usize).filter_map(|k| word_be(8 + 20 * k)).map(name).collect()
+        }
+        // MH_MAGIC_64 as written little-endian, then the little-endian CPU type.
+        Some(0xcffa_edfe) => {
+            bytes.get(4..8).map(|w| name(u32::from_le_bytes(w.try_into().expect("4 bytes")))).into_iter().collect()
+        }
+        _ => vec!["not Mach-O"],
+    }
+}
+
+/// Builds both packages with the `dist` profile into `OUT_DIR` for the machine cargo runs on;
+/// returns them as this machine's platform.
+fn build_here() -> Vec<(&'static str, PathBuf)> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for source in ["models/src", "fmu-plant", "fmu-controller", "Cargo.toml", "Cargo.lock"] {
         println!("cargo:rerun-if-changed={}", workspace.join(source).display());
@@ -47,5 +145,10 @@ fn build_here() -> PathBuf {
     }
     let status = command.status().expect("cargo runs");
     assert!(status.success(), "building the FMU binaries failed; scripts/fmu-binaries builds them on their own");
-    target_dir.join("dist")
+    let (platform, prefix, ext) = match std::env::var("CARGO_CFG_TARGET_OS").as_deref() {
+        Ok("windows") => ("win64", "", "dll"),
+        Ok("macos") => ("darwin64", "lib", "dylib"),
+        _ => ("linux64", "lib", "so"),
+    };
+    PACKAGES.iter().map(|p| (platform, target_dir.join("dist").join(format!("{prefix}{}.{ext}", stem(p))))).collect()
 }

@@ -322,6 +322,7 @@ def test_a_controller_of_order_1000_is_refused_at_once(server):
         status, answer = server.request(route, d)
         elapsed = time.perf_counter() - t
         assert status == 400 and "controller.den" in answer["error"] and "order 12" in answer["error"], answer
+        fs.report(f"order 1000 refused by {route}, s", f"{elapsed:.4f}")
         assert elapsed < 0.1, (route, elapsed)
     assert not (server.out / "big").exists()
 
@@ -334,6 +335,7 @@ def test_abandoned_slow_requests_free_the_queue(server):
         time.sleep(0.2)
         s.close()
     after = timed(lambda: server.request("/api/analyze", paper_design()))
+    fs.report("analysis after two abandoned order-12 requests, s (alone)", f"{after:.3f} ({alone:.3f})")
     assert after < 2 * alone, (after, alone)
 
 
@@ -359,6 +361,7 @@ def test_sockets_that_never_finish_are_closed_while_requests_are_served(server):
         while s.recv(4096):
             pass  # the 408 of a body that never came, then the close
         s.close()
+    fs.report("50 held sockets all closed after, s", f"{time.perf_counter() - start:.2f}")
     assert time.perf_counter() - start < 30
 
 
@@ -369,6 +372,7 @@ def test_ctrl_c_during_an_analysis_exits_within_2_s(tmp_path):
     time.sleep(1.0)
     start = time.perf_counter()
     assert s.stop() == 0
+    fs.report("SIGINT mid-analysis to exit, s", f"{time.perf_counter() - start:.2f}")
     assert time.perf_counter() - start < 2.0
     assert "stopped" in s.process.stdout.read()
 
@@ -390,6 +394,7 @@ def test_memory_stays_bounded_over_200_mixed_requests(tmp_path):
         peak = psutil.Process(s.process.pid).memory_info().rss
         with open(f"/proc/{s.process.pid}/status") as f:
             hwm = next(int(line.split()[1]) * 1024 for line in f if line.startswith("VmHWM"))
+        fs.report("RSS after 200 mixed requests, peak (VmHWM), MB", f"{peak / 1e6:.0f} ({hwm / 1e6:.0f})")
         assert max(peak, hwm) < 300e6, (peak, hwm)
     finally:
         s.stop()

@@ -61,6 +61,7 @@ pub fn run(args: &Args) -> Result<Exit, CommandError> {
     staged.publish(&outputs.iter().map(String::as_str).collect::<Vec<_>>())?;
     if designed {
         println!("wrote {} (see {})", args.out.display(), args.out.join("index.md").display());
+        println!("the FMUs carry binaries for {}", crate::write::fmu::PLATFORMS);
         Ok(Exit::Success)
     } else {
         println!("no design: wrote only {} and the plant", args.out.join("report.html").display());

@@ -54,8 +54,11 @@ pub enum Exit {
     BadInput = 2,
 }
 
+/// `qft --version`: the version and the platforms the FMUs it writes carry binaries for.
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), "; FMU binaries: ", env!("QFT_FMU_PLATFORMS"));
+
 #[derive(Parser)]
-#[command(name = "qft", version, about = "Robust QFT control design of a hydraulic force actuator")]
+#[command(name = "qft", version = VERSION, about = "Robust QFT control design of a hydraulic force actuator")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -1,6 +1,7 @@
 //! The FMUs of a design (every one of the registry, `models::fmu::FMUS`), as zip files with
-//! `modelDescription.xml`, the binary under `binaries/linux64/<modelIdentifier>.so` (embedded in
-//! `qft`: no build at run time), `documentation/index.html`, the resource the binary reads
+//! `modelDescription.xml`, the binaries for every platform embedded in `qft` (no build at run
+//! time: `binaries/linux64/<modelIdentifier>.so`, `binaries/win64/<modelIdentifier>.dll`,
+//! `binaries/darwin64/<modelIdentifier>.dylib`, as many as it was built with: [`PLATFORMS`]), `documentation/index.html`, the resource the binary reads
 //! (`plant.toml` or `design.json`) and `model.png`, the icon of the model's Modelica block
 //! ([`super::icons`]) that tools show for the FMU.
 
@@ -26,15 +27,28 @@ use super::output::{WriteError, write_atomic, write_error};
 pub fn export_fmus(design: &Design, uncertainty: &UncertaintyBox, out: &Path) -> Result<Vec<PathBuf>, WriteError> {
     std::fs::create_dir_all(out).map_err(write_error(out))?;
     let sources = Sources { uncertainty, design };
-    FMUS.iter().map(|entry| write_fmu(entry, &sources, &[(LINUX64, embedded(entry.binary))], out)).collect()
+    FMUS.iter().map(|entry| write_fmu(entry, &sources, out)).collect()
 }
 
-/// The platform folder of `binaries/` the embedded libraries are for (FMI 2.0 section 2.1).
-const LINUX64: &str = "linux64";
+include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 
-/// One FMU with its binary for each platform of `binaries` (`(platform folder, library)`) and the
-/// resource its binary reads, written atomically ([`write_atomic`]).
-fn write_fmu(entry: &Entry, sources: &Sources, binaries: &[(&str, &[u8])], out: &Path) -> Result<PathBuf, WriteError> {
+/// The platforms whose binaries `qft` embeds and every FMU carries, as `qft --version` says
+/// them: `linux64 (glibc 2.17), win64, darwin64 (x86_64 + arm64)` from `scripts/fmu-binaries`,
+/// this machine's platform alone from a plain `cargo build` (`exporter/build.rs` reads the
+/// glibc baseline and the architectures off the binaries).
+pub const PLATFORMS: &str = env!("QFT_FMU_PLATFORMS");
+
+/// The embedded libraries of `binary`: `(path in the FMU, bytes)` for each platform.
+fn binaries(binary: Binary, model_identifier: &str) -> Vec<(String, &'static [u8])> {
+    EMBEDDED
+        .iter()
+        .filter(|(_, stem, _, _)| *stem == binary.stem())
+        .map(|(platform, _, ext, bytes)| (format!("binaries/{platform}/{model_identifier}.{ext}"), *bytes))
+        .collect()
+}
+
+/// One FMU with its binaries and the resource they read, written atomically ([`write_atomic`]).
+fn write_fmu(entry: &Entry, sources: &Sources, out: &Path) -> Result<PathBuf, WriteError> {
     let info = (entry.info)(sources);
     let path = out.join(format!("{}.fmu", info.model_identifier));
     let (xml, doc) = (model_description(&info), index_html(&info, entry.equations, &sources.design.specs.describe()));
@@ -44,9 +58,7 @@ fn write_fmu(entry: &Entry, sources: &Sources, binaries: &[(&str, &[u8])], out: 
         let mut zip = zip::ZipWriter::new(file);
         let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
         let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
-        entries.extend(
-            binaries.iter().map(|(platform, so)| (format!("binaries/{platform}/{}.so", info.model_identifier), *so)),
-        );
+        entries.extend(binaries(entry.binary, info.model_identifier));
         entries.push(("documentation/index.html".into(), doc.as_bytes()));
         entries.push(("model.png".into(), &png));
         entries.extend(resource.as_ref().map(|(name, text)| (format!("resources/{name}"), text.as_bytes())));
@@ -70,15 +82,6 @@ fn icon(identifier: &str) -> Icon {
         QftController::IDENTIFIER => Icon::controller(),
         ForceReference::IDENTIFIER => Icon::reference(),
         other => unreachable!("{other} is in the registry but has no icon (a test checks every one has)"),
-    }
-}
-
-/// The shared library of `binary`, embedded in `qft` when it was built (`exporter/build.rs`:
-/// the `dist` profile; glibc 2.17 when built from `scripts/fmu-binaries`).
-fn embedded(binary: Binary) -> &'static [u8] {
-    match binary {
-        Binary::Plant => include_bytes!(concat!(env!("QFT_FMU_DIR"), "/libfmu_plant.so")),
-        Binary::Controller => include_bytes!(concat!(env!("QFT_FMU_DIR"), "/libfmu_controller.so")),
     }
 }
 

@@ -70,19 +70,58 @@ unsafe fn text(s: fmi2String) -> Option<String> {
     unsafe { CStr::from_ptr(s) }.to_str().ok().map(str::to_string)
 }
 
-/// The folder a `file:` URI names (`file:///a/b`, `file:/a/b`, with %-escapes).
+/// The folder a `file:` resource URI names, on the platform this binary runs on
+/// ([`uri_to_path_on`] with `windows` = `cfg!(windows)`).
 pub fn uri_to_path(uri: &str) -> Option<PathBuf> {
-    // `file:///a` and `file://localhost/a` carry an authority; `file:/a` does not.
-    let rest = uri
-        .strip_prefix("file://")
-        .map(|r| r.strip_prefix("localhost").unwrap_or(r))
-        .or_else(|| uri.strip_prefix("file:"))?;
-    let bytes = rest.as_bytes();
+    uri_to_path_on(uri, cfg!(windows)).map(PathBuf::from)
+}
+
+/// The path a `file:` URI names on Windows (`windows`) or a POSIX system, in every form tools
+/// send (RFC 8089 and its common variants), after %-escapes are decoded:
+///
+/// | URI | POSIX | Windows |
+/// |---|---|---|
+/// | `file:///home/u/x`, `file:/home/u/x`, `file://localhost/home/u/x` | `/home/u/x` | `/home/u/x` |
+/// | `file:///C:/x`, `file:/C:/x`, `file://localhost/C:/x`, `file:///C\|/x` | `/C:/x` | `C:/x` |
+/// | `file://host/share/x`, `file:////host/share/x` (UNC) | none | `\\host\share\x` |
+///
+/// `None` for another scheme, a malformed escape, bytes that are not UTF-8, or a remote host
+/// on a POSIX system (which cannot open it).
+pub fn uri_to_path_on(uri: &str, windows: bool) -> Option<String> {
+    let scheme = uri.get(..5).filter(|s| s.eq_ignore_ascii_case("file:"))?;
+    let decoded = percent_decoded(&uri[scheme.len()..])?;
+    // `file://host/path` carries an authority; `file:/path` does not.
+    let (host, path) = match decoded.strip_prefix("//") {
+        Some(rest) => rest.split_at(rest.find('/').unwrap_or(rest.len())),
+        None => ("", decoded.as_str()),
+    };
+    // A UNC path: a remote host, or `//host/share` after an empty authority (`file:////host`).
+    let unc = match path.strip_prefix("//") {
+        Some(unc) => Some(unc.to_string()),
+        None if !host.is_empty() && !host.eq_ignore_ascii_case("localhost") => Some(format!("{host}{path}")),
+        None => None,
+    };
+    if let Some(unc) = unc {
+        // Windows opens it from the share; a POSIX system cannot.
+        return windows.then(|| format!(r"\\{}", unc.replace('/', r"\")));
+    }
+    let p = path.as_bytes();
+    let drive = p.len() >= 3 && p[0] == b'/' && p[1].is_ascii_alphabetic() && matches!(p[2], b':' | b'|');
+    Some(match (drive, windows) {
+        (true, true) => format!("{}:{}", &path[1..2], &path[3..]),
+        (true, false) => format!("/{}:{}", &path[1..2], &path[3..]),
+        (false, _) => path.to_string(),
+    })
+}
+
+/// `text` with its %-escapes decoded; `None` for a malformed escape or bytes that are not UTF-8.
+fn percent_decoded(text: &str) -> Option<String> {
+    let bytes = text.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
             out.push(u8::from_str_radix(hex, 16).ok()?);
             i += 3;
         } else {
@@ -90,7 +129,7 @@ pub fn uri_to_path(uri: &str) -> Option<PathBuf> {
             i += 1;
         }
     }
-    Some(PathBuf::from(String::from_utf8(out).ok()?))
+    String::from_utf8(out).ok()
 }
 
 /// Runs `f` on the instance behind `c`, catching panics.
@@ -755,12 +794,43 @@ mod tests {
     use super::*;
 
     #[test]
-    fn resource_uris_in_the_forms_tools_send() {
+    fn posix_resource_uris_in_the_forms_tools_send() {
         for uri in ["file:///tmp/a%20b/resources", "file:/tmp/a%20b/resources", "file://localhost/tmp/a%20b/resources"]
         {
-            assert_eq!(uri_to_path(uri), Some(PathBuf::from("/tmp/a b/resources")), "{uri}");
+            assert_eq!(uri_to_path_on(uri, false).as_deref(), Some("/tmp/a b/resources"), "{uri}");
         }
-        assert_eq!(uri_to_path("http://x/y"), None);
-        assert_eq!(uri_to_path("file:///bad%zz"), None);
+        assert_eq!(uri_to_path_on("FILE:///home/user/x", false).as_deref(), Some("/home/user/x"));
+        // UTF-8 escapes: "Müller".
+        assert_eq!(uri_to_path_on("file:///home/M%C3%BCller/x", false).as_deref(), Some("/home/Müller/x"));
+        // A drive letter means nothing on POSIX: the path stays as written.
+        assert_eq!(uri_to_path_on("file:///C:/x", false).as_deref(), Some("/C:/x"));
+        // A remote host cannot be opened here.
+        assert_eq!(uri_to_path_on("file://host/share/x", false), None);
+    }
+
+    #[test]
+    fn windows_resource_uris_in_the_forms_tools_send() {
+        let windows = |uri| uri_to_path_on(uri, true);
+        for uri in [
+            "file:///C:/a%20b/resources",
+            "file:/C:/a%20b/resources",
+            "file://localhost/C:/a%20b/resources",
+            "file:///C|/a%20b/resources",
+        ] {
+            assert_eq!(windows(uri).as_deref(), Some("C:/a b/resources"), "{uri}");
+        }
+        assert_eq!(windows("file:///Z:/tmp/x%25y").as_deref(), Some("Z:/tmp/x%y"));
+        for uri in ["file://host/share/x", "file:////host/share/x"] {
+            assert_eq!(windows(uri).as_deref(), Some(r"\\host\share\x"), "{uri}");
+        }
+        assert_eq!(windows("file:///home/user/x").as_deref(), Some("/home/user/x"));
+    }
+
+    #[test]
+    fn uris_that_name_no_file_are_refused() {
+        for uri in ["http://x/y", "file:///bad%zz", "file:///cut%4", "file:///not-utf8%FF", "fil", ""] {
+            assert_eq!(uri_to_path_on(uri, false), None, "{uri}");
+            assert_eq!(uri_to_path_on(uri, true), None, "{uri}");
+        }
     }
 }

@@ -18,20 +18,13 @@ pub enum Binary {
 }
 
 impl Binary {
-    /// Both, in the order they are built.
-    pub const ALL: [Binary; 2] = [Binary::Plant, Binary::Controller];
-
-    /// The cargo package that builds it.
-    pub fn package(self) -> &'static str {
+    /// The library's name as cargo writes it, without a `lib` prefix or an extension
+    /// (`fmu_plant`): the name `scripts/fmu-binaries` gives it for every platform.
+    pub fn stem(self) -> &'static str {
         match self {
-            Binary::Plant => "fmu-plant",
-            Binary::Controller => "fmu-controller",
+            Binary::Plant => "fmu_plant",
+            Binary::Controller => "fmu_controller",
         }
-    }
-
-    /// The library's file name as cargo writes it (`libfmu_plant.so`).
-    pub fn file_name(self) -> String {
-        format!("lib{}.so", self.package().replace('-', "_"))
     }
 }
 
