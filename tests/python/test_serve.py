@@ -13,6 +13,7 @@ mixed requests, extreme numbers in every numeric field of the design, and the sa
 asked for by four clients at once.
 """
 
+import contextlib
 import json
 import random
 import re
@@ -327,15 +328,32 @@ def test_a_controller_of_order_1000_is_refused_at_once(server):
     assert not (server.out / "big").exists()
 
 
-def test_abandoned_slow_requests_free_the_queue(server):
-    slow = order(12)  # the largest order the reader takes: seconds of analysis
-    assert server.request("/api/analyze", slow)[0] == 200
+@pytest.fixture(scope="module")
+def slow_server(tmp_path_factory):
+    """A server whose specs ask |T| <= 1.05: a design request there spends the whole default
+    budget (900000 shapes, about 30 s on 2 cores) before it says no design is found, the
+    longest work a request within the reader's bounds can ask for (an order-12 analysis takes
+    0.2 s)."""
+    d = paper_design()
+    d["specs"]["m"] = 1.05
+    folder = tmp_path_factory.mktemp("slow")
+    (folder / "tight.json").write_text(json.dumps(d))
+    s = Server(folder / "out", "--design", str(folder / "tight.json"))
+    yield s
+    if s.process.poll() is None:
+        s.stop()
+
+
+def test_abandoned_slow_requests_free_the_queue(slow_server):
+    server = slow_server
     alone = min(timed(lambda: server.request("/api/analyze", paper_design())) for _ in range(3))
-    for s in [server.raw_post("/api/analyze", slow), server.raw_post("/api/analyze", slow)]:
-        time.sleep(0.2)
+    # One leaves while the engine computes its templates and bounds, one during its search.
+    for delay in (0.3, 1.2):
+        s = server.raw_post("/api/design", {})
+        time.sleep(delay)
         s.close()
     after = timed(lambda: server.request("/api/analyze", paper_design()))
-    fs.report("analysis after two abandoned order-12 requests, s (alone)", f"{after:.3f} ({alone:.3f})")
+    fs.report("analysis after two abandoned 30 s design requests, s (alone)", f"{after:.3f} ({alone:.3f})")
     assert after < 2 * alone, (after, alone)
 
 
@@ -365,14 +383,22 @@ def test_sockets_that_never_finish_are_closed_while_requests_are_served(server):
     assert time.perf_counter() - start < 30
 
 
-def test_ctrl_c_during_an_analysis_exits_within_2_s(tmp_path):
-    s = Server(tmp_path / "out")
-    client = threading.Thread(target=lambda: s.request("/api/analyze", order(12), timeout=60), daemon=True)
+def test_ctrl_c_during_a_computation_exits_within_2_s(tmp_path):
+    d = paper_design()
+    d["specs"]["m"] = 1.05  # a design that spends its whole budget: about 30 s (see slow_server)
+    (tmp_path / "tight.json").write_text(json.dumps(d))
+    s = Server(tmp_path / "out", "--design", str(tmp_path / "tight.json"))
+    def ask():
+        with contextlib.suppress(OSError):  # the server goes away mid-request: that is the point
+            s.request("/api/design", {}, timeout=120)
+
+    client = threading.Thread(target=ask, daemon=True)
     client.start()
-    time.sleep(1.0)
+    time.sleep(1.5)
+    assert client.is_alive(), "the design answered before SIGINT: nothing was running"
     start = time.perf_counter()
     assert s.stop() == 0
-    fs.report("SIGINT mid-analysis to exit, s", f"{time.perf_counter() - start:.2f}")
+    fs.report("SIGINT during a design to exit, s", f"{time.perf_counter() - start:.2f}")
     assert time.perf_counter() - start < 2.0
     assert "stopped" in s.process.stdout.read()
 

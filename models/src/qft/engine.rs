@@ -124,6 +124,17 @@ pub struct Options {
     pub cancel: Option<Arc<AtomicBool>>,
 }
 
+impl Options {
+    /// `Err(Cancelled)` once [`Options::cancel`] is set: checked at every frequency of the
+    /// templates and bounds, so that a cancelled design stops within one frequency's work.
+    fn unless_cancelled(&self) -> Result<(), QftDesignError> {
+        match &self.cancel {
+            Some(c) if c.load(Ordering::Relaxed) => Err(QftDesignError::Cancelled),
+            _ => Ok(()),
+        }
+    }
+}
+
 impl Default for Options {
     fn default() -> Options {
         Options {
@@ -508,7 +519,7 @@ impl<'a> Run<'a> {
     fn new(uncertainty: &UncertaintyBox, specs: &'a Specs, o: &'a Options) -> Result<Run<'a>, QftDesignError> {
         let start = Instant::now();
         let mut time = Timings::default();
-        let setup = Setup::new(uncertainty, specs, o);
+        let setup = Setup::new(uncertainty, specs, o)?;
         time.templates += start.elapsed().as_secs_f64();
         let clock = Instant::now();
         let point_bounds = PointBounds::new(&setup, specs, o)?;
@@ -801,7 +812,13 @@ struct PointBounds {
 impl PointBounds {
     fn new(setup: &Setup, specs: &Specs, o: &Options) -> Result<PointBounds, QftDesignError> {
         let of = |templates: &[Template]| -> Result<Vec<Vec<Bound>>, QftDesignError> {
-            templates.iter().map(|t| bounds_for(t, &point_specs(specs, t.w, M_MARGIN), o)).collect()
+            templates
+                .iter()
+                .map(|t| {
+                    o.unless_cancelled()?;
+                    bounds_for(t, &point_specs(specs, t.w, M_MARGIN), o)
+                })
+                .collect()
         };
         // The design frequencies first: an empty bound there is named before any at a guard frequency.
         let design = of(&setup.design_templates)?;
@@ -835,7 +852,7 @@ struct Setup {
 }
 
 impl Setup {
-    fn new(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Setup {
+    fn new(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Result<Setup, QftDesignError> {
         let plants = grid(uncertainty, &Param::ALL, o.points).expect("checked points");
         let nominal = uncertainty.nominal();
         let freqs = &specs.frequencies;
@@ -845,9 +862,16 @@ impl Setup {
             .into_iter()
             .filter(|w| !freqs.iter().any(|f| (f / w - 1.0).abs() < 1e-9))
             .collect();
-        let design_templates = Template::at(&plants, &nominal, freqs);
-        let guard_templates = Template::at(&plants, &nominal, &guards);
-        Setup { plants, nominal, dense, design_templates, guard_templates }
+        let at = |ws: &[f64]| -> Result<Vec<Template>, QftDesignError> {
+            ws.par_iter()
+                .map(|&w| {
+                    o.unless_cancelled()?;
+                    Ok(Template::new(&plants, &nominal, w))
+                })
+                .collect()
+        };
+        let (design_templates, guard_templates) = (at(freqs)?, at(&guards)?);
+        Ok(Setup { plants, nominal, dense, design_templates, guard_templates })
     }
 }
 
@@ -876,6 +900,7 @@ fn design_frequency_bounds(
 ) -> Result<Vec<Bound>, Failure> {
     let mut bounds = Vec::new();
     for (t, point) in setup.design_templates.iter().zip(&point_bounds.design) {
+        o.unless_cancelled()?;
         let mut here = tracking_bound(t, specs, o, reserve)?;
         here.extend(point.iter().cloned());
         if !jointly_satisfiable(&here) {
@@ -887,6 +912,7 @@ fn design_frequency_bounds(
     // frequencies in their range carry a tracking bound, so that the search sees it at once
     // rather than one correction at a time.
     for t in setup.guard_templates.iter().filter(|t| t.w < specs.frequencies[specs.frequencies.len() - 1]) {
+        o.unless_cancelled()?;
         bounds.extend(tracking_bound(t, specs, o, reserve)?);
     }
     bounds.extend(point_bounds.guard.iter().cloned());
@@ -1252,6 +1278,13 @@ mod tests {
         let err = design(&UncertaintyBox::paper(), &specs, &Options::default()).expect_err("no design");
         assert_eq!(err, QftDesignError::EmptyBound { frequency: 0.01, bound: BoundKind::Tracking }, "{err}");
         assert!(err.to_string().contains("widen it"), "{err}");
+    }
+
+    #[test]
+    fn a_design_cancelled_before_it_starts_stops_in_the_setup() {
+        let o = Options { cancel: Some(Arc::new(AtomicBool::new(true))), ..Options::default() };
+        let err = design(&UncertaintyBox::paper(), &Specs::paper(), &o).expect_err("cancelled");
+        assert_eq!(err, QftDesignError::Cancelled);
     }
 
     #[test]

@@ -156,6 +156,11 @@ pub enum QftDesignError {
          |F| must lie in [{lower_db} dB, {upper_db} dB]"
     )]
     PrefilterInfeasible { order: usize, frequency: f64, lower_db: f64, upper_db: f64 },
+    /// The caller's cancel flag ([`super::engine::Options::cancel`]) was set while the engine
+    /// computed templates or bounds (a cancel during a search ends it as a
+    /// [`QftDesignError::NotFound`] stopped by [`Stop::Cancelled`]).
+    #[error("the design was cancelled")]
+    Cancelled,
     /// The final robust analysis of the design found a spec not met (the engine writes nothing).
     #[error("the design fails the final check: {bound} at {frequency} rad/s is {value}, limit {limit}")]
     Verification { frequency: f64, bound: BoundKind, value: f64, limit: f64 },
