@@ -159,7 +159,8 @@ def test_pyssp_standard_reads_and_checks_the_parameter_sets(ssps, tmp_path):
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 with SSVFile(folder / source) as ssv:
-                    assert (ssv.name, ssv.version) == (f"{component}-parameters", "1.0")
+                    # One name for every set of a system (some engines apply sets by name).
+                    assert (ssv.name, ssv.version) == (name, "1.0")
                     real = {p["name"]: p["type_value"].parameter for p in ssv.parameters if p["type_name"] == "Real"}
                     read = {k: (float(v["value"]), v["unit"]) for k, v in real.items()}
                     count = len(ssv.parameters)

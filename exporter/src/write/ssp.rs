@@ -377,13 +377,15 @@ fn units(w: &mut W, element: &str, used: &[&str]) {
 
 /// The component's SSV: an `ssv:ParameterSet` binding every parameter of its FMU to its value in
 /// the export, by the FMU's variable name, with the units it uses. `None` without parameters.
+/// Every set of a system has the system's name: SSP engines that apply parameter sets by name,
+/// one name at a time, then apply all of them together.
 fn parameter_set(c: &Component, plant: LoopPlant) -> Option<String> {
     let parameters = c.parameters();
     if parameters.is_empty() {
         return None;
     }
     let mut w = document();
-    let name = format!("{}-parameters", c.name);
+    let name = plant.system_name();
     let description = format!("parameters of {} ({}.fmu) in {}", c.name, c.info.model_identifier, plant.file_name());
     open(
         &mut w,
@@ -392,7 +394,7 @@ fn parameter_set(c: &Component, plant: LoopPlant) -> Option<String> {
             ("xmlns:ssv", SSV_NS),
             ("xmlns:ssc", SSC_NS),
             ("version", "1.0"),
-            ("name", &name),
+            ("name", name),
             ("description", &description),
             ("generationTool", &generator()),
         ],

@@ -12,7 +12,7 @@ use crate::plant::{Param, UncertaintyBox};
 
 variables! {
     fn scalars -> FIRST_PARAM {
-        V = valve_voltage(),
+        V = valve_voltage("the start value makes a plain run show the open-loop step response"),
         F = Variable::output("F", "N", "contact force"),
         X = Variable::output("x", "m", "piston displacement, F/ke"),
     }

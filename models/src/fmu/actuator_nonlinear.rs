@@ -17,7 +17,7 @@ use crate::plant::nonlinear::{EXTRAS, NonlinearPlant, NonlinearSimulator, State}
 
 variables! {
     fn scalars -> FIRST_PARAM {
-        V = valve_voltage(),
+        V = valve_voltage("the start value, beyond the dead band, makes a plain run show the open-loop response"),
         F = Variable::output("F", "N", "contact force minus the operating-point preload F0"),
         X = Variable::output("x", "m", "piston position from the environment contact point"),
         XSP = Variable::output("xsp", "m", "valve spool position"),

@@ -50,12 +50,8 @@ pub(super) fn plant_from_values(values: &[f64], first: usize) -> Result<Plant, S
     Ok(p)
 }
 
-/// The valve voltage input `V` of both actuator models.
-pub(super) fn valve_voltage() -> Variable {
-    Variable::input(
-        "V",
-        "V",
-        0.01,
-        "valve voltage (the start value, beyond the dead band, makes a plain run show the open-loop response)",
-    )
+/// The valve voltage input `V` of both actuator models, `why_start` saying what its start value
+/// of 0.01 V shows in a plain run of that model.
+pub(super) fn valve_voltage(why_start: &str) -> Variable {
+    Variable::input("V", "V", 0.01, &format!("valve voltage ({why_start})"))
 }
