@@ -19,7 +19,8 @@ const PLATFORMS: [(&str, &str); 3] = [("linux64", "so"), ("win64", "dll"), ("dar
 fn main() {
     println!("cargo:rerun-if-env-changed=QFT_FMU_BINARIES");
     let found: Vec<(&str, PathBuf)> = match std::env::var_os("QFT_FMU_BINARIES") {
-        Some(dir) => from_folder(Path::new(&dir)),
+        // Absolute: `include_bytes!` resolves a relative path against the generated file's folder.
+        Some(dir) => from_folder(&std::path::absolute(&dir).expect("QFT_FMU_BINARIES is a path")),
         None => build_here(),
     };
     let mut code =
@@ -39,12 +40,29 @@ fn main() {
                 file.display().to_string()
             ));
         }
-        let bytes = std::fs::read(files[0]).expect("an embedded binary is readable");
+        let contents: Vec<Vec<u8>> =
+            files.iter().map(|f| std::fs::read(f).expect("an embedded binary is readable")).collect();
         summary.push(match platform {
-            "linux64" => format!("linux64 (glibc >= {})", glibc_baseline(&bytes).unwrap_or_else(|| "none".into())),
-            "darwin64" => format!("darwin64 ({})", mach_o_architectures(&bytes).join(" + ")),
+            "linux64" => {
+                let needed = contents.iter().filter_map(|b| glibc_baseline(b)).max();
+                format!("linux64 (glibc >= {})", needed.map_or("none".into(), |v| dotted(&v)))
+            }
+            "darwin64" => {
+                let arches = mach_o_architectures(&contents[0]);
+                assert!(
+                    contents.iter().all(|b| mach_o_architectures(b) == arches),
+                    "the darwin64 libraries differ in architectures"
+                );
+                format!("darwin64 ({})", arches.join(" + "))
+            }
             other => other.to_string(),
         });
+    }
+    if std::env::var_os("QFT_FMU_BINARIES").is_some() && summary.len() < PLATFORMS.len() {
+        println!(
+            "cargo:warning=the FMUs carry binaries for {} only: scripts/fmu-binaries builds all three",
+            summary.join(", ")
+        );
     }
     code.push_str("];\n");
     let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
@@ -80,44 +98,51 @@ fn from_folder(dir: &Path) -> Vec<(&'static str, PathBuf)> {
     found
 }
 
-/// The highest `GLIBC_x.y` symbol version a Linux library needs (the version strings of its
-/// `.dynstr`; binutils' `objdump -T` lists the same).
-fn glibc_baseline(bytes: &[u8]) -> Option<String> {
+/// The highest `GLIBC_x.y` symbol version a Linux library needs: the version strings of its
+/// `.dynstr` (binutils' `objdump -T` lists the same; the glibc check of the tests holds it to
+/// 2.17 from that list).
+fn glibc_baseline(bytes: &[u8]) -> Option<Vec<u32>> {
     let needle = b"GLIBC_";
-    let mut best: Option<Vec<u32>> = None;
-    for i in 0..bytes.len().saturating_sub(needle.len()) {
-        if &bytes[i..i + needle.len()] != needle {
-            continue;
-        }
-        let rest = &bytes[i + needle.len()..];
-        let end = rest.iter().position(|b| !(b.is_ascii_digit() || *b == b'.')).unwrap_or(rest.len());
-        let version: Option<Vec<u32>> =
-            std::str::from_utf8(&rest[..end]).ok().and_then(|v| v.split('.').map(|n| n.parse().ok()).collect());
-        if let Some(v) = version.filter(|v| v.len() >= 2) {
-            best = best.max(Some(v));
-        }
-    }
-    best.map(|v| v.iter().map(u32::to_string).collect::<Vec<_>>().join("."))
+    bytes
+        .windows(needle.len())
+        .enumerate()
+        .filter(|(_, w)| *w == needle)
+        .filter_map(|(i, _)| {
+            let rest = &bytes[i + needle.len()..];
+            let end = rest.iter().position(|b| !(b.is_ascii_digit() || *b == b'.')).unwrap_or(rest.len());
+            let version: Option<Vec<u32>> =
+                std::str::from_utf8(&rest[..end]).ok()?.split('.').map(|n| n.parse().ok()).collect();
+            version.filter(|v| v.len() >= 2)
+        })
+        .max()
+}
+
+/// `[2, 17]` -> `2.17`.
+fn dotted(version: &[u32]) -> String {
+    version.iter().map(u32::to_string).collect::<Vec<_>>().join(".")
 }
 
 /// The architectures of a Mach-O library: a universal (fat) file's, or a thin file's one.
+/// Anything else fails the build: `qft --version` must not say what the binary is not.
 fn mach_o_architectures(bytes: &[u8]) -> Vec<&'static str> {
     let word_be = |at: usize| bytes.get(at..at + 4).map(|w| u32::from_be_bytes(w.try_into().expect("4 bytes")));
     let name = |cpu: u32| match cpu {
         0x0100_0007 => "x86_64",
         0x0100_000c => "arm64",
-        _ => "other",
+        other => panic!("a darwin64 library for CPU type {other:#x}, neither x86_64 nor arm64"),
     };
     match word_be(0) {
-        // FAT_MAGIC: big-endian count, then 20-byte `fat_arch` records starting with the CPU type.
+        // FAT_MAGIC: big-endian count (a handful), then 20-byte `fat_arch` records starting with
+        // the CPU type.
         Some(0xcafe_babe) => {
-            (0..word_be(4).unwrap_or(0) as usize).filter_map(|k| word_be(8 + 20 * k)).map(name).collect()
+            let count = word_be(4).filter(|&n| (1..=8).contains(&n)).expect("a universal Mach-O file of 1 to 8 slices");
+            (0..count as usize).map(|k| name(word_be(8 + 20 * k).expect("a whole fat_arch record"))).collect()
         }
         // MH_MAGIC_64 as written little-endian, then the little-endian CPU type.
         Some(0xcffa_edfe) => {
-            bytes.get(4..8).map(|w| name(u32::from_le_bytes(w.try_into().expect("4 bytes")))).into_iter().collect()
+            vec![name(u32::from_le_bytes(bytes.get(4..8).expect("a whole Mach-O header").try_into().expect("4 bytes")))]
         }
-        _ => vec!["not Mach-O"],
+        _ => panic!("a darwin64 library that is not Mach-O"),
     }
 }
 
@@ -145,6 +170,8 @@ fn build_here() -> Vec<(&'static str, PathBuf)> {
     }
     let status = command.status().expect("cargo runs");
     assert!(status.success(), "building the FMU binaries failed; scripts/fmu-binaries builds them on their own");
+    // The nested cargo builds for the machine it runs on, which is the target of this build
+    // script's crate unless `qft` itself is cross-built (then set QFT_FMU_BINARIES).
     let (platform, prefix, ext) = match std::env::var("CARGO_CFG_TARGET_OS").as_deref() {
         Ok("windows") => ("win64", "", "dll"),
         Ok("macos") => ("darwin64", "lib", "dylib"),

@@ -97,8 +97,8 @@ static void room(int used) {
 
 static int find(const char *name) {
     for (int i = 0; i < n_instances; i++)
-        if (strcmp(instances[i].name, name) == 0) return i;
-    fprintf(stderr, "plan: no instance %s\n", name);
+        if (instances[i].c && strcmp(instances[i].name, name) == 0) return i;
+    fprintf(stderr, "plan: no live instance %s\n", name);
     exit(2);
 }
 
@@ -112,9 +112,9 @@ static void *need(Library l, const char *name) {
 }
 
 static void load(const char *name, const char *path, const char *guid, const char *uri) {
+    room(n_instances);
     Library l = open_library(path);
     Instance *in = &instances[n_instances];
-    room(n_instances);
     if (!l) {
         fprintf(stderr, "plan: cannot load %s\n", path);
         exit(2);
@@ -135,9 +135,17 @@ static void load(const char *name, const char *path, const char *guid, const cha
 
 static void run(double dt, long steps) {
     for (long k = 0; k < steps; k++) {
-        double values[MAX];
-        for (int i = 0; i < n_links; i++) instances[links[i].from].get(instances[links[i].from].c, &links[i].from_vr, 1, &values[i]);
-        for (int i = 0; i < n_links; i++) instances[links[i].to].set(instances[links[i].to].c, &links[i].to_vr, 1, &values[i]);
+        double values[MAX] = {0};
+        for (int i = 0; i < n_links; i++) {
+            Instance *from = &instances[links[i].from];
+            Status s = from->get(from->c, &links[i].from_vr, 1, &values[i]);
+            if (s != 0) printf("get %s %u status %d at %a\n", from->name, links[i].from_vr, s, from->t);
+        }
+        for (int i = 0; i < n_links; i++) {
+            Instance *to = &instances[links[i].to];
+            Status s = to->set(to->c, &links[i].to_vr, 1, &values[i]);
+            if (s != 0) printf("set %s %u status %d at %a\n", to->name, links[i].to_vr, s, to->t);
+        }
         for (int i = 0; i < n_instances; i++) {
             Status s = instances[i].step(instances[i].c, instances[i].t, dt, 1);
             if (s != 0) printf("step %s status %d at %a\n", instances[i].name, s, instances[i].t);
@@ -201,6 +209,7 @@ int main(void) {
         } else if (strcmp(command, "free") == 0 && sscanf(line, "%*s %511s", a) == 1) {
             Instance *in = &instances[find(a)];
             in->release(in->c);
+            in->c = NULL; /* no later command reaches a freed instance */
             printf("free %s\n", a);
         } else {
             fprintf(stderr, "plan: cannot read: %s", line);

@@ -88,9 +88,12 @@ def test_each_ssp_is_at_most_3_mb(name, tmp_path_factory):
     assert size <= SSP_LIMIT, f"{name}.ssp is {size} bytes"
 
 
-def test_qft_version_names_the_platforms_it_embeds():
+def test_qft_version_names_the_platforms_it_embeds(tmp_path_factory, tmp_path):
     out = subprocess.run([str(fs.qft_path()), "--version"], capture_output=True, text=True, check=True).stdout
-    assert re.search(r"FMU binaries: linux64 \(glibc >= 2\.\d+\), win64, darwin64 \(x86_64 \+ arm64\)", out), out
+    # The glibc it names is what the exported binaries need, as objdump reads them.
+    needed = max(fs.highest_glibc(binary(tmp_path_factory, tmp_path, n, "linux64")) for n in fs.ALL_FMU_NAMES)
+    want = f"FMU binaries: linux64 (glibc >= {'.'.join(map(str, needed))}), win64, darwin64 (x86_64 + arm64)"
+    assert want in out, out
 
 
 @pytest.mark.parametrize("name", fs.ALL_FMU_NAMES)

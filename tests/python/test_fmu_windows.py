@@ -9,7 +9,8 @@ float, every status) must be identical: the Windows binaries give the Linux resu
   `file:///Z|/...`, a folder with a space and a non-ASCII letter %-escaped);
 - ClosedLoop.ssp's three FMUs (from the SSP, with its parameter sets and connections) for 3 s;
 - misuse: a wrong GUID (no instance), a step before initialisation, NaN and infinite inputs,
-  a negative step, a step after fmi2Terminate: fmi2Error (3) on both, the instance usable after.
+  a negative step, a step after fmi2Terminate: fmi2Error (3) on both, and a valid input and step
+  fmi2OK after them.
 
 Wine 8.0 lacks bcryptprimitives.dll (ProcessPrng, on Windows 10 and later, imported by Rust's
 standard library); the test-only shim tests/c/process_prng_shim.c beside the host provides it.
@@ -202,8 +203,12 @@ def test_misuse_under_wine_is_classified_as_on_linux(hosts, unpacked, name):
     said = dict(zip(misuse_plan(unpacked[name], "linux64"), on_linux))
     assert on_linux[0] == "load Bad null"
     assert on_linux[2] == "step M 3", "a step before initialisation is fmi2Error"
+    assert said["step M 0 -1"] == "step M 3", "a negative step is fmi2Error"
+    # Each error leaves the instance usable: a valid input and a valid step are fmi2OK after it.
+    assert said["step M 0 0.001"] == "step M 0"
     assert on_linux[-2] == "step M 3", "a step after fmi2Terminate is fmi2Error"
-    assert "step M 3" in on_linux[on_linux.index("init M 0 0 0"):], "a negative step is fmi2Error"
     for plan_line, answer in said.items():
         if plan_line.endswith((" nan", " inf")):
             assert answer.endswith(" 3"), f"{plan_line}: {answer}"
+        if plan_line.endswith(" 0.5"):
+            assert answer.endswith(" 0"), f"{plan_line}: {answer}"

@@ -10,7 +10,6 @@ suite's build; QFT_FMU_BINARIES, when set (scripts/test), is the binaries it emb
 
 import json
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -43,7 +42,6 @@ def test_installed_qft_exports_working_fmus_from_anywhere_without_cargo(tmp_path
     empty = tmp_path / "no-programs"
     empty.mkdir()
     env = {**os.environ, "PATH": str(empty)}
-    assert shutil.which("cargo", path=env["PATH"]) is None
     p = subprocess.run([str(qft), "all", "--design", "design.json", "--out", "out"], cwd=elsewhere, env=env,
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr

@@ -1,9 +1,10 @@
 //! The FMUs of a design (every one of the registry, `models::fmu::FMUS`), as zip files with
 //! `modelDescription.xml`, the binaries for every platform embedded in `qft` (no build at run
 //! time: `binaries/linux64/<modelIdentifier>.so`, `binaries/win64/<modelIdentifier>.dll`,
-//! `binaries/darwin64/<modelIdentifier>.dylib`, as many as it was built with: [`PLATFORMS`]), `documentation/index.html`, the resource the binary reads
-//! (`plant.toml` or `design.json`) and `model.png`, the icon of the model's Modelica block
-//! ([`super::icons`]) that tools show for the FMU.
+//! `binaries/darwin64/<modelIdentifier>.dylib`, as many as it was built with: [`PLATFORMS`]),
+//! `documentation/index.html`, the resource the binary reads (`plant.toml` or `design.json`)
+//! and `model.png`, the icon of the model's Modelica block ([`super::icons`]) that tools show
+//! for the FMU.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -33,9 +34,9 @@ pub fn export_fmus(design: &Design, uncertainty: &UncertaintyBox, out: &Path) ->
 include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 
 /// The platforms whose binaries `qft` embeds and every FMU carries, as `qft --version` says
-/// them: `linux64 (glibc 2.17), win64, darwin64 (x86_64 + arm64)` from `scripts/fmu-binaries`,
-/// this machine's platform alone from a plain `cargo build` (`exporter/build.rs` reads the
-/// glibc baseline and the architectures off the binaries).
+/// them: `linux64 (glibc >= 2.14), win64, darwin64 (x86_64 + arm64)` from
+/// `scripts/fmu-binaries`, this machine's platform alone from a plain `cargo build`
+/// (`exporter/build.rs` reads the glibc baseline and the architectures off the binaries).
 pub const PLATFORMS: &str = env!("QFT_FMU_PLATFORMS");
 
 /// The embedded libraries of `binary`: `(path in the FMU, bytes)` for each platform.

@@ -85,16 +85,19 @@ pub fn uri_to_path(uri: &str) -> Option<PathBuf> {
 /// | `file:///C:/x`, `file:/C:/x`, `file://localhost/C:/x`, `file:///C\|/x` | `/C:/x` | `C:/x` |
 /// | `file://host/share/x`, `file:////host/share/x` (UNC) | none | `\\host\share\x` |
 ///
-/// `None` for another scheme, a malformed escape, bytes that are not UTF-8, or a remote host
-/// on a POSIX system (which cannot open it).
+/// `None` for another scheme, a malformed escape, bytes that are not UTF-8, a path that is not
+/// absolute (`file:`, `file:x/y`, `file:///C:` without its root), or a remote host on a POSIX
+/// system (which cannot open it).
 pub fn uri_to_path_on(uri: &str, windows: bool) -> Option<String> {
     let scheme = uri.get(..5).filter(|s| s.eq_ignore_ascii_case("file:"))?;
-    let decoded = percent_decoded(&uri[scheme.len()..])?;
-    // `file://host/path` carries an authority; `file:/path` does not.
-    let (host, path) = match decoded.strip_prefix("//") {
+    let rest = &uri[scheme.len()..];
+    // `file://host/path` carries an authority; `file:/path` does not. Split before decoding, so
+    // that an escaped `%2F` cannot make an authority (RFC 3986).
+    let (host, path) = match rest.strip_prefix("//") {
         Some(rest) => rest.split_at(rest.find('/').unwrap_or(rest.len())),
-        None => ("", decoded.as_str()),
+        None => ("", rest),
     };
+    let (host, path) = (percent_decoded(host)?, percent_decoded(path)?);
     // A UNC path: a remote host, or `//host/share` after an empty authority (`file:////host`).
     let unc = match path.strip_prefix("//") {
         Some(unc) => Some(unc.to_string()),
@@ -103,26 +106,36 @@ pub fn uri_to_path_on(uri: &str, windows: bool) -> Option<String> {
     };
     if let Some(unc) = unc {
         // Windows opens it from the share; a POSIX system cannot.
-        return windows.then(|| format!(r"\\{}", unc.replace('/', r"\")));
+        return (windows && unc.contains('/')).then(|| format!(r"\\{}", unc.replace('/', r"\")));
     }
     let p = path.as_bytes();
-    let drive = p.len() >= 3 && p[0] == b'/' && p[1].is_ascii_alphabetic() && matches!(p[2], b':' | b'|');
-    Some(match (drive, windows) {
-        (true, true) => format!("{}:{}", &path[1..2], &path[3..]),
-        (true, false) => format!("/{}:{}", &path[1..2], &path[3..]),
-        (false, _) => path.to_string(),
-    })
+    // `/C:/x` (or `/C|/x`): a drive letter, and its root after it.
+    let lettered = p.len() >= 3 && p[0] == b'/' && p[1].is_ascii_alphabetic() && matches!(p[2], b':' | b'|');
+    let rooted = lettered && p.get(3) == Some(&b'/');
+    // Only an absolute path: a relative one would be read from the importer's working folder
+    // (on Windows `C:` alone is relative to that drive's current folder).
+    match (lettered, windows) {
+        (true, true) => rooted.then(|| format!("{}:{}", &path[1..2], &path[3..])),
+        (true, false) => Some(format!("/{}:{}", &path[1..2], &path[3..])),
+        (false, _) => path.starts_with('/').then_some(path),
+    }
 }
 
-/// `text` with its %-escapes decoded; `None` for a malformed escape or bytes that are not UTF-8.
+/// `text` with its %-escapes decoded; `None` for a malformed escape, an escaped `/` or `\`, or
+/// bytes that are not UTF-8.
 fn percent_decoded(text: &str) -> Option<String> {
     let bytes = text.as_bytes();
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
         if bytes[i] == b'%' {
-            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
+            let hex = bytes.get(i + 1..i + 3).filter(|h| h.iter().all(u8::is_ascii_hexdigit))?;
+            let byte = u8::from_str_radix(std::str::from_utf8(hex).ok()?, 16).ok()?;
+            // An escaped separator is part of a name, which no file name can hold.
+            if byte == b'/' || byte == b'\\' {
+                return None;
+            }
+            out.push(byte);
             i += 3;
         } else {
             out.push(bytes[i]);
@@ -194,13 +207,18 @@ pub unsafe fn instantiate(
             return std::ptr::null_mut();
         };
         let folder = resources.as_deref().and_then(uri_to_path);
+        // A location given but not understood is named in the error, not taken for none.
+        let refused = match (&resources, &folder) {
+            (Some(uri), None) => format!(" (the fmuResourceLocation {uri:?} names no absolute local folder)"),
+            _ => String::new(),
+        };
         match factory(&guid, folder.as_deref()) {
             Ok((info, model)) => {
                 let instance = Instance::new(&name, info, model, Box::new(logger), logging_on != 0);
                 Box::into_raw(Box::new(instance)) as fmi2Component
             }
             Err(why) => {
-                logger.log(Status::Error, "logStatusError", &format!("fmi2Instantiate: {why}"));
+                logger.log(Status::Error, "logStatusError", &format!("fmi2Instantiate: {why}{refused}"));
                 std::ptr::null_mut()
             }
         }
@@ -824,11 +842,31 @@ mod tests {
             assert_eq!(windows(uri).as_deref(), Some(r"\\host\share\x"), "{uri}");
         }
         assert_eq!(windows("file:///home/user/x").as_deref(), Some("/home/user/x"));
+        // A drive without its root is relative to that drive's current folder.
+        assert_eq!(windows("file:///C:"), None);
     }
 
     #[test]
     fn uris_that_name_no_file_are_refused() {
-        for uri in ["http://x/y", "file:///bad%zz", "file:///cut%4", "file:///not-utf8%FF", "fil", ""] {
+        let refused = [
+            "http://x/y",
+            "file:///bad%zz",
+            "file:///plus%+1b",
+            "file:///cut%4",
+            "file:///not-utf8%FF",
+            "fil",
+            "",
+            // No absolute path: read from the importer's working folder, it would be anything.
+            "file:",
+            "file://",
+            "file://localhost",
+            "file:x/relative",
+            // An escaped separator does not make an authority or a folder.
+            "file:%2F%2Fhost/share",
+            "file:///a%2Fb",
+            "file:///a%5Cb",
+        ];
+        for uri in refused {
             assert_eq!(uri_to_path_on(uri, false), None, "{uri}");
             assert_eq!(uri_to_path_on(uri, true), None, "{uri}");
         }
