@@ -172,10 +172,11 @@ fn build_here() -> Vec<(&'static str, PathBuf)> {
     assert!(status.success(), "building the FMU binaries failed; scripts/fmu-binaries builds them on their own");
     // The nested cargo builds for the machine it runs on, which is the target of this build
     // script's crate unless `qft` itself is cross-built (then set QFT_FMU_BINARIES).
-    let (platform, prefix, ext) = match std::env::var("CARGO_CFG_TARGET_OS").as_deref() {
-        Ok("windows") => ("win64", "", "dll"),
-        Ok("macos") => ("darwin64", "lib", "dylib"),
-        _ => ("linux64", "lib", "so"),
+    let (platform, prefix) = match std::env::var("CARGO_CFG_TARGET_OS").as_deref() {
+        Ok("windows") => ("win64", ""),
+        Ok("macos") => ("darwin64", "lib"),
+        _ => ("linux64", "lib"),
     };
+    let ext = PLATFORMS.iter().find(|(p, _)| *p == platform).map(|(_, e)| e).expect("a platform of PLATFORMS");
     PACKAGES.iter().map(|p| (platform, target_dir.join("dist").join(format!("{prefix}{}.{ext}", stem(p))))).collect()
 }

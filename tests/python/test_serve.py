@@ -328,17 +328,21 @@ def test_a_controller_of_order_1000_is_refused_at_once(server):
     assert not (server.out / "big").exists()
 
 
-@pytest.fixture(scope="module")
-def slow_server(tmp_path_factory):
+def tight_server(folder):
     """A server whose specs ask |T| <= 1.05: a design request there spends the whole default
     budget (900000 shapes, about 30 s on 2 cores) before it says no design is found, the
     longest work a request within the reader's bounds can ask for (an order-12 analysis takes
     0.2 s)."""
     d = paper_design()
     d["specs"]["m"] = 1.05
-    folder = tmp_path_factory.mktemp("slow")
+    folder.mkdir(parents=True, exist_ok=True)
     (folder / "tight.json").write_text(json.dumps(d))
-    s = Server(folder / "out", "--design", str(folder / "tight.json"))
+    return Server(folder / "out", "--design", str(folder / "tight.json"))
+
+
+@pytest.fixture(scope="module")
+def slow_server(tmp_path_factory):
+    s = tight_server(tmp_path_factory.mktemp("slow"))
     yield s
     if s.process.poll() is None:
         s.stop()
@@ -384,10 +388,7 @@ def test_sockets_that_never_finish_are_closed_while_requests_are_served(server):
 
 
 def test_ctrl_c_during_a_computation_exits_within_2_s(tmp_path):
-    d = paper_design()
-    d["specs"]["m"] = 1.05  # a design that spends its whole budget: about 30 s (see slow_server)
-    (tmp_path / "tight.json").write_text(json.dumps(d))
-    s = Server(tmp_path / "out", "--design", str(tmp_path / "tight.json"))
+    s = tight_server(tmp_path)  # a design there spends its whole budget: about 30 s
     def ask():
         with contextlib.suppress(OSError):  # the server goes away mid-request: that is the point
             s.request("/api/design", {}, timeout=120)

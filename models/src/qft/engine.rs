@@ -35,7 +35,7 @@
 //! design was made with, and every structure tried with its cost.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -128,10 +128,7 @@ impl Options {
     /// `Err(Cancelled)` once [`Options::cancel`] is set: checked at every frequency of the
     /// templates and bounds, so that a cancelled design stops within one frequency's work.
     fn unless_cancelled(&self) -> Result<(), QftDesignError> {
-        match &self.cancel {
-            Some(c) if c.load(Ordering::Relaxed) => Err(QftDesignError::Cancelled),
-            _ => Ok(()),
-        }
+        if search::cancelled(&self.cancel) { Err(QftDesignError::Cancelled) } else { Ok(()) }
     }
 }
 
@@ -441,7 +438,7 @@ impl Work {
     }
 
     fn cancelled(&self) -> bool {
-        self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
+        search::cancelled(&self.cancel)
     }
 
     /// True when no search can run any more.

@@ -337,6 +337,12 @@ impl Settings {
     }
 }
 
+/// Whether a caller's cancel flag (the `cancel` of [`Settings`] and of the engine's options) is
+/// given and set.
+pub fn cancelled(flag: &Option<Arc<AtomicBool>>) -> bool {
+    flag.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
+}
+
 /// What stopped a search before it converged.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -393,7 +399,7 @@ pub fn search(problem: &Problem, start: &[Vec<f64>], settings: &Settings) -> Sea
             stopped = Some(Stop::TimeLimit);
             break;
         }
-        if settings.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+        if cancelled(&settings.cancel) {
             stopped = Some(Stop::Cancelled);
             break;
         }
