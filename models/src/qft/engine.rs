@@ -340,14 +340,12 @@ pub const RESERVE_STEPS: [f64; 3] = [0.25, 0.5, 1.0];
 /// 2. **Restarts**: while no structure has given a design, the search of the structure whose
 ///    candidate came closest (its violation in dB times one more than its restarts so far, so
 ///    that one stuck structure does not take the whole budget) starts again, from a seed drawn
-///    from `o.seed` ([`restart_seed`]), a population one size larger each time (up to three
-///    times the first), every other time from its closest candidate and otherwise afresh. A
-///    design found climbs on from there.
+///    from `o.seed` ([`restart_seed`]), afresh with the first search's recipe ([`Run::restart`]
+///    says why). A design found climbs on from there.
 /// 3. **Polish**: where the design costs more than [`POLISH_ABOVE`] times the plant's
-///    paper-scaled reference ([`reference_cost`]), rounds of restarts, each held below the best
-///    cost: the best structure's search around the best design (its unit point perturbed), every
-///    other structure's from its own candidate; until a round lowers the cost by less than 1 %
-///    ([`POLISH_PATIENCE`]) or the budget is spent.
+///    paper-scaled reference ([`reference_cost`]), rounds of fresh restarts of every structure,
+///    each held below the best cost, until [`POLISH_PATIENCE`] rounds in a row lower the cost by
+///    less than 1 % or the budget is spent.
 ///
 /// Every step is counted in evaluations, so the same seed gives the same design bit for bit on
 /// any machine and thread count; only the time limit, an outer cap, depends on the machine.
@@ -391,7 +389,7 @@ fn not_found(tried: &[Tried], work: &Work, seconds: f64) -> QftDesignError {
 pub const POLISH_ABOVE: f64 = 2.0;
 
 /// Polish rounds in a row that may lower the cost by less than 1 % before the polish stops.
-pub const POLISH_PATIENCE: usize = 1;
+pub const POLISH_PATIENCE: usize = 2;
 
 /// How much cheaper (relative) a richer structure's design must be for the climb to go on.
 pub const RICHER_GAIN: f64 = 0.05;
@@ -601,29 +599,30 @@ impl<'a> Run<'a> {
             .and_then(|t| structures.iter().position(|s| std::ptr::eq(*s, t.structure)))
     }
 
-    /// Restarts the search of `structures[i]` from its closest candidate; a design found climbs
-    /// on to the richer structures.
+    /// Restarts the search of `structures[i]` afresh: the first search's recipe (population,
+    /// strategy, the structure's start) with the next seed drawn from `o.seed`. A search started
+    /// from a closest candidate converges back to it (the candidate is a local minimum of the
+    /// violation), and one that explores without the pull to the best stalls further off (both
+    /// measured on `worn-valve`, README); a new seed lands the population in another basin. A
+    /// design found climbs on to the richer structures.
     fn restart(&mut self, structures: &[&'static Structure], i: usize) -> Result<Option<Outcome>, QftDesignError> {
         let structure = structures[i];
-        let t = self.tried(structure);
-        // Every other restart starts from the closest candidate (a neighbourhood that came close),
-        // the others afresh (a region the population may have converged away from).
-        let restart = t.searches;
-        let starts = t.closest.iter().filter(|_| restart.is_multiple_of(2)).map(|c| c.values.clone()).collect();
+        let restart = self.tried(structure).searches;
         let share = self.work.remaining();
-        match self.attempt(structure, restart, starts, f64::INFINITY, share, RESERVE_STEPS.len())? {
+        match self.attempt(structure, restart, Vec::new(), f64::INFINITY, share, RESERVE_STEPS.len())? {
             Some(o) => self.climb(structures, i + 1, Some(o)),
             None => Ok(None),
         }
     }
 
     /// Step 3 of [`design`]: `best` polished where it costs far more than its reference. Each
-    /// round restarts the best structure's search around the best design and every other
-    /// structure tried from its own candidate, each held below 99 % of the best cost so far; the
-    /// polish ends after a round that lowers the cost by less than 1 %, or with the budget.
+    /// round restarts every structure's search afresh (as [`Run::restart`] does), each held below
+    /// 99 % of the best cost so far: the basins of a hard plant's designs differ in cost up to
+    /// thirtyfold (`valve-gain-25pct`, README), and a new seed is what reaches another. The
+    /// polish ends after [`POLISH_PATIENCE`] rounds in a row that lower the cost by less than
+    /// 1 %, or with the budget.
     fn polish(mut self, structures: &[&'static Structure], mut best: Outcome) -> Result<Outcome, QftDesignError> {
         let reference = reference_cost(&self.setup.nominal, self.specs);
-        let range = search_range(self.specs);
         let mut idle = 0;
         while best.cost > POLISH_ABOVE * reference && idle < POLISH_PATIENCE {
             let round_start = best.cost;
@@ -631,15 +630,12 @@ impl<'a> Run<'a> {
                 if self.work.remaining() < MIN_SEARCH || self.work.spent() {
                     break;
                 }
-                let t = self.tried(structure);
-                let restart = t.searches;
-                let starts = if std::ptr::eq(structure, best.structure) {
-                    around(&best.values, structure, range, restart_seed(self.o.seed, LIBRARY.len(), restart))
-                } else {
-                    t.closest.iter().map(|c| c.values.clone()).filter(|v| !v.is_empty()).collect()
-                };
+                if structure.dimension() == 0 {
+                    continue;
+                }
+                let restart = self.tried(structure).searches;
                 let (share, reserves) = (self.work.remaining(), reserve_steps_to(best.reserve, self.o));
-                if let Some(o) = self.attempt(structure, restart, starts, 0.99 * best.cost, share, reserves)? {
+                if let Some(o) = self.attempt(structure, restart, Vec::new(), 0.99 * best.cost, share, reserves)? {
                     best = o;
                 }
             }
@@ -692,9 +688,7 @@ impl<'a> Run<'a> {
                 time.bounds += clock.elapsed().as_secs_f64();
                 b
             });
-            // Restarts afresh (odd ones, see `Run::restart`) explore: DE/rand/1.
-            let (population, greedy) = (restart.min(2) + 1, restart.is_multiple_of(2));
-            let attempt = Attempt { structure, reserve, seed, population, greedy, starts: &starts, ceiling, until };
+            let attempt = Attempt { structure, reserve, seed, starts: &starts, ceiling, until };
             // The bounds a dense check adds stay: they hold for every controller, so the searches
             // after it see them at once.
             let result = match bounds {
@@ -734,31 +728,12 @@ fn reserve_steps_to(reserve: f64, o: &Options) -> usize {
     RESERVE_STEPS.iter().position(|&f| o.reserve * f >= reserve).map_or(RESERVE_STEPS.len(), |i| i + 1)
 }
 
-/// Start points around the values `x` of `structure`: `x` itself and points whose unit
-/// coordinates are moved by up to 0.05 each (drawn from `seed`), a neighbourhood for the polish.
-fn around(x: &[f64], structure: &Structure, range: (f64, f64), seed: u64) -> Vec<Vec<f64>> {
-    use rand::{RngExt, SeedableRng};
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let u = structure.unit(x, range);
-    let moved = |rng: &mut rand::rngs::StdRng| -> Vec<f64> {
-        u.iter().map(|&c| (c + 0.1 * (rng.random::<f64>() - 0.5)).clamp(0.0, 1.0)).collect()
-    };
-    let mut points = vec![x.to_vec()];
-    for _ in 0..search::population_size(structure.dimension()) / 2 {
-        points.push(structure.values(&moved(&mut rng), range));
-    }
-    points
-}
-
-/// One attempt of [`design`]: a structure, a prefilter reserve, the seed, the population (as a
-/// multiple of [`search::population_size`]) and the values its search starts from.
+/// One attempt of [`design`]: a structure, a prefilter reserve, the seed and the values its
+/// search starts from.
 struct Attempt<'s> {
     structure: &'static Structure,
     reserve: f64,
     seed: u64,
-    population: usize,
-    /// The search's strategy ([`Settings::greedy`]).
-    greedy: bool,
     starts: &'s [Vec<f64>],
     /// A cost the design must come below; a loop shaped at or above it ends the attempt
     /// ([`Failure::NotCheaper`]) before its dense check.
@@ -950,7 +925,7 @@ fn design_with_reserve(
     generations: &mut usize,
 ) -> Result<Outcome, Failure> {
     let Setup { plants, nominal, dense, .. } = setup;
-    let Attempt { structure, reserve, seed, population, greedy, starts, ceiling, until } = *attempt;
+    let Attempt { structure, reserve, seed, starts, ceiling, until } = *attempt;
     let o = &Options { reserve, ..o.clone() };
     let shaping_failure = |values, frequency, bound, violation_db| {
         Failure::Shaping(Closest { structure: structure.name, values, frequency, bound, violation_db })
@@ -959,8 +934,6 @@ fn design_with_reserve(
     let range = search_range(specs);
     let mut settings = Settings::for_dimension(structure.dimension(), seed, 0, Some(work.deadline));
     settings.cancel = work.cancel.clone();
-    settings.population *= population;
-    settings.greedy = greedy;
     let mut population: Vec<Vec<f64>> =
         starts.iter().chain([&structure.start(range)]).map(|x| structure.unit(x, range)).collect();
     let tracking_grid = logspace(freqs[0], freqs[freqs.len() - 1], DENSE_TRACKING);

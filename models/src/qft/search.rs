@@ -301,9 +301,6 @@ pub struct Settings {
     pub seed: u64,
     /// Points in the population.
     pub population: usize,
-    /// DE/current-to-best/1 (greedy: each trial pulled towards the best) when true, DE/rand/1
-    /// (exploring: no pull) when false.
-    pub greedy: bool,
     /// Generations at most.
     pub generations: usize,
     /// Stop when the best met cost has improved by less than [`Settings::tolerance`] (relative)
@@ -326,7 +323,6 @@ impl Settings {
         Settings {
             seed,
             population: population_size(dimension),
-            greedy: true,
             generations: 100 + 100 * dimension,
             patience: 40,
             tolerance: 1e-3,
@@ -405,8 +401,7 @@ pub fn search(problem: &Problem, start: &[Vec<f64>], settings: &Settings) -> Sea
         }
         let best = population[best_of(&scores)].clone();
         let f = 0.5 + 0.4 * rng.random::<f64>();
-        let trials: Vec<Vec<f64>> =
-            (0..n).map(|i| trial(&population, i, settings.greedy.then_some(&best[..]), f, &mut rng)).collect();
+        let trials: Vec<Vec<f64>> = (0..n).map(|i| trial(&population, i, &best, f, &mut rng)).collect();
         let trial_scores: Vec<Score> = trials.par_iter().map(|u| problem.score(u)).collect();
         evaluations += n;
         for (i, (t, s)) in trials.into_iter().zip(trial_scores).enumerate() {
@@ -437,10 +432,9 @@ fn stalled(history: &[Score], s: &Settings) -> bool {
     }
 }
 
-/// DE/current-to-best/1/bin, `x_i + f (best - x_i) + f (x_r1 - x_r2)`, with `best`; without,
-/// DE/rand/1/bin, `x_r0 + f (x_r1 - x_r2)`. Crossed over with `x_i` at rate 0.9 (at least one
-/// coordinate from the mutant), reflected into the unit box.
-fn trial(population: &[Vec<f64>], i: usize, best: Option<&[f64]>, f: f64, rng: &mut StdRng) -> Vec<f64> {
+/// DE/current-to-best/1/bin, `x_i + f (best - x_i) + f (x_r1 - x_r2)`, crossed over with `x_i`
+/// at rate 0.9 (at least one coordinate from the mutant), reflected into the unit box.
+fn trial(population: &[Vec<f64>], i: usize, best: &[f64], f: f64, rng: &mut StdRng) -> Vec<f64> {
     let n = population.len();
     let (r1, r2) = loop {
         let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
@@ -448,27 +442,13 @@ fn trial(population: &[Vec<f64>], i: usize, best: Option<&[f64]>, f: f64, rng: &
             break (a, b);
         }
     };
-    // The base of DE/rand/1, drawn only for it (the greedy draws stay those of every release).
-    let r0 = match best {
-        Some(_) => i,
-        None => loop {
-            let c = rng.random_range(0..n);
-            if c != i && c != r1 && c != r2 {
-                break c;
-            }
-        },
-    };
     let x = &population[i];
     let forced = rng.random_range(0..x.len());
     (0..x.len())
         .map(|j| {
             let cross = j == forced || rng.random::<f64>() < 0.9;
-            let step = f * (population[r1][j] - population[r2][j]);
-            let v = match best {
-                _ if !cross => x[j],
-                Some(best) => x[j] + f * (best[j] - x[j]) + step,
-                None => population[r0][j] + step,
-            };
+            let v =
+                if cross { x[j] + f * (best[j] - x[j]) + f * (population[r1][j] - population[r2][j]) } else { x[j] };
             reflect(v)
         })
         .collect()
