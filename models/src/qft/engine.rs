@@ -343,9 +343,9 @@ pub const RESERVE_STEPS: [f64; 3] = [0.25, 0.5, 1.0];
 ///    from `o.seed` ([`restart_seed`]), afresh with the first search's recipe ([`Run::restart`]
 ///    says why). A design found climbs on from there.
 /// 3. **Polish**: where the design costs more than [`POLISH_ABOVE`] times the plant's
-///    paper-scaled reference ([`reference_cost`]), rounds of fresh restarts of every structure,
-///    each held below the best cost, until [`POLISH_PATIENCE`] rounds in a row lower the cost by
-///    less than 1 % or the budget is spent.
+///    paper-scaled reference ([`reference_cost`]), fresh restarts of the structures that gave a
+///    design, each held below the best cost, until [`POLISH_PATIENCE`] searches in a row lower
+///    the cost by less than 1 % or the budget is spent.
 ///
 /// Every step is counted in evaluations, so the same seed gives the same design bit for bit on
 /// any machine and thread count; only the time limit, an outer cap, depends on the machine.
@@ -388,8 +388,8 @@ fn not_found(tried: &[Tried], work: &Work, seconds: f64) -> QftDesignError {
 /// The cost above which a design is polished, as a multiple of [`reference_cost`].
 pub const POLISH_ABOVE: f64 = 2.0;
 
-/// Polish rounds in a row that may lower the cost by less than 1 % before the polish stops.
-pub const POLISH_PATIENCE: usize = 2;
+/// Polish searches in a row that may lower the cost by less than 1 % before the polish stops.
+pub const POLISH_PATIENCE: usize = 6;
 
 /// How much cheaper (relative) a richer structure's design must be for the climb to go on.
 pub const RICHER_GAIN: f64 = 0.05;
@@ -615,33 +615,33 @@ impl<'a> Run<'a> {
         }
     }
 
-    /// Step 3 of [`design`]: `best` polished where it costs far more than its reference. Each
-    /// round restarts every structure's search afresh (as [`Run::restart`] does), each held below
-    /// 99 % of the best cost so far: the basins of a hard plant's designs differ in cost up to
-    /// thirtyfold (`valve-gain-25pct`, README), and a new seed is what reaches another. The
-    /// polish ends after [`POLISH_PATIENCE`] rounds in a row that lower the cost by less than
-    /// 1 %, or with the budget.
+    /// Step 3 of [`design`]: `best` polished where it costs far more than its reference: fresh
+    /// searches (as [`Run::restart`] starts them) of the structures that have given a design,
+    /// in turn, each held below 99 % of the best cost so far. The basins of a hard plant's
+    /// designs differ in cost up to sixfold (`valve-gain-25pct`, README), and a new seed is what
+    /// reaches another; a structure that gave no design gives none below it either. The polish
+    /// ends after [`POLISH_PATIENCE`] searches in a row that lower the cost by less than 1 %, or
+    /// with the budget.
     fn polish(mut self, structures: &[&'static Structure], mut best: Outcome) -> Result<Outcome, QftDesignError> {
         let reference = reference_cost(&self.setup.nominal, self.specs);
+        let designed: Vec<&'static Structure> = structures
+            .iter()
+            .copied()
+            .filter(|s| {
+                s.dimension() > 0 && self.tried.iter().any(|t| std::ptr::eq(t.structure, *s) && t.cost.is_some())
+            })
+            .collect();
         let mut idle = 0;
-        while best.cost > POLISH_ABOVE * reference && idle < POLISH_PATIENCE {
-            let round_start = best.cost;
-            for &structure in structures {
-                if self.work.remaining() < MIN_SEARCH || self.work.spent() {
-                    break;
-                }
-                if structure.dimension() == 0 {
-                    continue;
-                }
-                let restart = self.tried(structure).searches;
-                let (share, reserves) = (self.work.remaining(), reserve_steps_to(best.reserve, self.o));
-                if let Some(o) = self.attempt(structure, restart, Vec::new(), 0.99 * best.cost, share, reserves)? {
-                    best = o;
-                }
-            }
-            idle = if best.cost < 0.99 * round_start { 0 } else { idle + 1 };
-            if self.work.remaining() < MIN_SEARCH || self.work.spent() {
+        for &structure in designed.iter().cycle() {
+            let spent = self.work.remaining() < MIN_SEARCH || self.work.spent();
+            if spent || idle >= POLISH_PATIENCE || best.cost <= POLISH_ABOVE * reference {
                 break;
+            }
+            let restart = self.tried(structure).searches;
+            let (share, reserves) = (self.work.remaining(), reserve_steps_to(best.reserve, self.o));
+            match self.attempt(structure, restart, Vec::new(), 0.99 * best.cost, share, reserves)? {
+                Some(o) => (best, idle) = (o, 0),
+                None => idle += 1,
             }
         }
         best.tried = self.tried.clone();
