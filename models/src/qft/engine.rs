@@ -618,7 +618,7 @@ impl<'a> Run<'a> {
     /// Step 3 of [`design`]: `best` polished where it costs far more than its reference: fresh
     /// searches (as [`Run::restart`] starts them) of the structures that have given a design,
     /// in turn, each held below 99 % of the best cost so far. The basins of a hard plant's
-    /// designs differ in cost up to sixfold (`valve-gain-25pct`, README), and a new seed is what
+    /// designs differ in cost more than tenfold (`valve-gain-25pct`, README), and a new seed is what
     /// reaches another; a structure that gave no design gives none below it either. The polish
     /// ends after [`POLISH_PATIENCE`] searches in a row that lower the cost by less than 1 %, or
     /// with the budget.
