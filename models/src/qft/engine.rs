@@ -1151,13 +1151,14 @@ mod tests {
         let plants = grid(&u, &Param::ALL, 3).unwrap();
         let fit = fit_prefilter(&plants, &u.nominal(), &o.design.controller, &o.design.specs, 3).unwrap();
         assert_eq!(fit.prefilter, o.design.prefilter);
-        // The paper's K spends all but 3e-7 dB of the allowed spread at 0.01 rad/s: no band
-        // is left for a prefilter, and the error says where.
+        // The paper's K spends all but 3e-7 dB of the allowed spread at 0.01 rad/s, and a
+        // prefilter still fits the band left: |F T| of every plant within the bounds, where the
+        // paper's own F leaves them (tests/python/test_numpy_reference.py).
         let paper = Design::paper();
-        match fit_prefilter(&plants, &u.nominal(), &paper.controller, &paper.specs, 3) {
-            Err(QftDesignError::PrefilterInfeasible { frequency, .. }) => assert_eq!(frequency, 0.01),
-            other => panic!("{other:?}"),
-        }
+        let fit = fit_prefilter(&plants, &u.nominal(), &paper.controller, &paper.specs, 3).unwrap();
+        let with_fit = Design { prefilter: fit.prefilter, ..paper.clone() };
+        assert!(analyze(&plants, &u.nominal(), &with_fit, &dense_grid(2)).within_bounds);
+        assert!(!analyze(&plants, &u.nominal(), &paper, &dense_grid(2)).within_bounds);
     }
 
     #[test]

@@ -114,6 +114,11 @@ fn solve_lp(
         row(x, 1.0, 0.0, None, ComparisonOp::Ge, -1.0);
         row(x, 0.0, 1.0, None, ComparisonOp::Ge, -1.0);
     }
+    // |F(j inf)|^2 = a_n / b_n: a negative leading coefficient makes A or B negative beyond some
+    // frequency, a root the positivity grid cannot exclude when the LP pins A or B to zero at
+    // the grid's top (each re-solve then finds it again).
+    lp.add_constraint([(a[order - 1], 1.0)], ComparisonOp::Ge, 0.0);
+    lp.add_constraint([(b[order - 1], 1.0)], ComparisonOp::Ge, 0.0);
     let solution = lp.solve().ok()?.into_solution().ok()?;
     Some((a.iter().map(|&v| solution.var_value(v)).collect(), b.iter().map(|&v| solution.var_value(v)).collect()))
 }
@@ -249,6 +254,35 @@ mod tests {
             assert!(g >= b.lo_db - 1e-9 && g <= b.hi_db + 1e-9, "{} rad/s: {g} not in {b:?}", b.w);
         }
         assert!(fit.target_error < 0.5, "{}", fit.target_error);
+        assert!((fit.prefilter.dcgain() - 1.0).abs() < 1e-12);
+        for r in fit.prefilter.poles().unwrap().iter().chain(&fit.prefilter.zeros().unwrap()) {
+            assert!(r.re < 0.0, "{r}");
+        }
+    }
+
+    #[test]
+    fn bands_whose_lp_optimum_has_a_negative_leading_coefficient_still_fit() {
+        // The bands of a loop shaped for `valve-gain-25pct` (seed 0's eighth polish search):
+        // without the leading coefficients held at or above 0, the LP's optimum pins A to zero at
+        // the top of the positivity grid and every order from 3 to 6 was refused.
+        let rows = [
+            (0.01, -2.150546e-5, -1.927477e-5),
+            (0.05, -5.375958e-4, -4.818455e-4),
+            (0.1, -2.149876e-3, -1.927085e-3),
+            (0.5, -5.335177e-2, -4.794643e-2),
+            (1.0, -2.089296e-1, -1.892088e-1),
+            (5.0, -4.222123, -3.736610),
+            (10.0, -13.80972, -9.047547),
+            (50.0, -37.79133, -32.97147),
+            (70.0, -43.00073, -38.07992),
+            (100.0, -49.05427, -44.53333),
+        ];
+        let bands: Vec<Band> = rows.iter().map(|&(w, lo_db, hi_db)| Band { w, lo_db, hi_db }).collect();
+        let fit = fit(&bands, &[], 3, 3).unwrap();
+        for b in &bands {
+            let g = fit.prefilter.mag_db(b.w);
+            assert!(g >= b.lo_db - 1e-9 && g <= b.hi_db + 1e-9, "{} rad/s: {g} not in {b:?}", b.w);
+        }
         assert!((fit.prefilter.dcgain() - 1.0).abs() < 1e-12);
         for r in fit.prefilter.poles().unwrap().iter().chain(&fit.prefilter.zeros().unwrap()) {
             assert!(r.re < 0.0, "{r}");
