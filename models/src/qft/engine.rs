@@ -344,8 +344,9 @@ pub const RESERVE_STEPS: [f64; 3] = [0.25, 0.5, 1.0];
 ///    says why). A design found climbs on from there.
 /// 3. **Polish**: where the design costs more than [`POLISH_ABOVE`] times the plant's
 ///    paper-scaled reference ([`reference_cost`]), fresh restarts of the structures that gave a
-///    design, each held below the best cost, until [`POLISH_PATIENCE`] searches in a row lower
-///    the cost by less than 1 % or the budget is spent.
+///    design, each held below the best cost and given up at [`POLISH_MET_WITHIN`] generations
+///    without a met shape, until [`POLISH_PATIENCE`] searches in a row lower the cost by less
+///    than 1 % or the budget is spent.
 ///
 /// Every step is counted in evaluations, so the same seed gives the same design bit for bit on
 /// any machine and thread count; only the time limit, an outer cap, depends on the machine.
@@ -389,7 +390,15 @@ fn not_found(tried: &[Tried], work: &Work, seconds: f64) -> QftDesignError {
 pub const POLISH_ABOVE: f64 = 2.0;
 
 /// Polish searches in a row that may lower the cost by less than 1 % before the polish stops.
-pub const POLISH_PATIENCE: usize = 6;
+/// `valve-gain-25pct` seed 0 reaches its cheap basin (4.1e-3 V/N, against 2.8e-2) on its eighth
+/// (README).
+pub const POLISH_PATIENCE: usize = 12;
+
+/// Generations after which a polish search that has met no bound set gives up for the next seed.
+/// A design is in hand, so a new basin is worth more than a long search: on `worn-valve` and
+/// `valve-gain-25pct` every polish search that gave a design met the bounds by its 184th
+/// generation, and those not met by their 200th never did (they ran 250 to 900).
+pub const POLISH_MET_WITHIN: usize = 200;
 
 /// How much cheaper (relative) a richer structure's design must be for the climb to go on.
 pub const RICHER_GAIN: f64 = 0.05;
@@ -508,6 +517,8 @@ struct Run<'a> {
     generations: usize,
     /// A shaped loop whose prefilter no reserve could fit: the furthest a failed attempt got.
     prefilter_error: Option<QftDesignError>,
+    /// Set once the polish starts: its searches give up at [`POLISH_MET_WITHIN`].
+    polishing: bool,
 }
 
 impl<'a> Run<'a> {
@@ -532,6 +543,7 @@ impl<'a> Run<'a> {
             tried: Vec::new(),
             generations: 0,
             prefilter_error: None,
+            polishing: false,
         })
     }
 
@@ -619,7 +631,8 @@ impl<'a> Run<'a> {
     /// searches (as [`Run::restart`] starts them) of the structures that have given a design,
     /// in turn, each held below 99 % of the best cost so far. The basins of a hard plant's
     /// designs differ in cost more than tenfold (`valve-gain-25pct`, README), and a new seed is what
-    /// reaches another; a structure that gave no design gives none below it either. The polish
+    /// reaches another; a structure that gave no design gives none below it either. Each search
+    /// gives up when it has met no bound set by [`POLISH_MET_WITHIN`] generations. The polish
     /// ends after [`POLISH_PATIENCE`] searches in a row that lower the cost by less than 1 %, or
     /// with the budget.
     fn polish(mut self, structures: &[&'static Structure], mut best: Outcome) -> Result<Outcome, QftDesignError> {
@@ -632,6 +645,7 @@ impl<'a> Run<'a> {
             })
             .collect();
         let mut idle = 0;
+        self.polishing = true;
         for &structure in designed.iter().cycle() {
             let spent = self.work.remaining() < MIN_SEARCH || self.work.spent();
             if spent || idle >= POLISH_PATIENCE || best.cost <= POLISH_ABOVE * reference {
@@ -688,7 +702,8 @@ impl<'a> Run<'a> {
                 time.bounds += clock.elapsed().as_secs_f64();
                 b
             });
-            let attempt = Attempt { structure, reserve, seed, starts: &starts, ceiling, until };
+            let met_within = self.polishing.then_some(POLISH_MET_WITHIN);
+            let attempt = Attempt { structure, reserve, seed, starts: &starts, ceiling, until, met_within };
             // The bounds a dense check adds stay: they hold for every controller, so the searches
             // after it see them at once.
             let result = match bounds {
@@ -740,6 +755,8 @@ struct Attempt<'s> {
     ceiling: f64,
     /// The evaluation count ([`Work::used`]) the attempt must stop at.
     until: usize,
+    /// [`Settings::met_within`] of its searches.
+    met_within: Option<usize>,
 }
 
 /// How an attempt fails: no loop shaped (the next structure may succeed), with the closest
@@ -925,7 +942,7 @@ fn design_with_reserve(
     generations: &mut usize,
 ) -> Result<Outcome, Failure> {
     let Setup { plants, nominal, dense, .. } = setup;
-    let Attempt { structure, reserve, seed, starts, ceiling, until } = *attempt;
+    let Attempt { structure, reserve, seed, starts, ceiling, until, met_within } = *attempt;
     let o = &Options { reserve, ..o.clone() };
     let shaping_failure = |values, frequency, bound, violation_db| {
         Failure::Shaping(Closest { structure: structure.name, values, frequency, bound, violation_db })
@@ -934,6 +951,7 @@ fn design_with_reserve(
     let range = search_range(specs);
     let mut settings = Settings::for_dimension(structure.dimension(), seed, 0, Some(work.deadline));
     settings.cancel = work.cancel.clone();
+    settings.met_within = met_within;
     let mut population: Vec<Vec<f64>> =
         starts.iter().chain([&structure.start(range)]).map(|x| structure.unit(x, range)).collect();
     let tracking_grid = logspace(freqs[0], freqs[freqs.len() - 1], DENSE_TRACKING);

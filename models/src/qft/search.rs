@@ -310,6 +310,9 @@ pub struct Settings {
     /// Score evaluations at most: the search stops (with the best so far) before a generation
     /// that would pass it. The work budget, the same on every machine.
     pub evaluations: usize,
+    /// Give up (with the best so far) when no shape has met every bound after this many
+    /// generations: for a caller that would rather start again from a new seed.
+    pub met_within: Option<usize>,
     /// Stop (with the best so far) once past this instant: the outer cap in seconds.
     pub deadline: Option<Instant>,
     /// Stop (with the best so far) once this flag is set: a caller that no longer wants the
@@ -327,6 +330,7 @@ impl Settings {
             patience: 40,
             tolerance: 1e-3,
             evaluations,
+            met_within: None,
             deadline,
             cancel: None,
         }
@@ -387,6 +391,10 @@ pub fn search(problem: &Problem, start: &[Vec<f64>], settings: &Settings) -> Sea
     let mut history = vec![scores[best_of(&scores)]];
     let (mut generations, mut stopped) = (0, None);
     while d > 0 && generations < settings.generations && !stalled(&history, settings) {
+        let last = history[history.len() - 1];
+        if settings.met_within.is_some_and(|g| generations >= g) && !last.is_met() {
+            break;
+        }
         if evaluations + n > settings.evaluations {
             stopped = Some(Stop::Budget);
             break;
@@ -458,4 +466,54 @@ fn trial(population: &[Vec<f64>], i: usize, best: &[f64], f: f64, rng: &mut StdR
 fn reflect(v: f64) -> f64 {
     let v = v.rem_euclid(2.0);
     if v > 1.0 { 2.0 - v } else { v }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::{Param, UncertaintyBox, grid};
+    use crate::qft::bounds::PointSpec;
+    use crate::qft::structures::Structure;
+    use crate::qft::templates::Template;
+
+    /// The tracking bound at 1 rad/s of the paper's box for a spread of `allowed_db`, with
+    /// nothing allowed at any phase where `empty`.
+    fn tracking_bound(allowed_db: f64, empty: bool) -> (Bound, Plant) {
+        let u = UncertaintyBox::paper();
+        let plants = grid(&u, &Param::ALL, 2).unwrap();
+        let t = Template::new(&plants, &u.nominal(), 1.0);
+        let mut bound = Bound::new(PointSpec::Tracking { allowed_db }, &t, 5.0, 0.05);
+        if empty {
+            bound.allowed.iter_mut().for_each(Vec::clear);
+        }
+        (bound, u.nominal())
+    }
+
+    /// `pdd2` against [`tracking_bound`], giving up after `met_within` generations without a met
+    /// shape.
+    fn search_tracking(empty: bool, met_within: Option<usize>) -> Searched {
+        let (bound, nominal) = tracking_bound(6.0, empty);
+        let structure = Structure::by_name("pdd2").unwrap();
+        let range = (0.01, 1000.0);
+        let problem = Problem::new(structure, std::slice::from_ref(&bound), &nominal, range);
+        let settings = Settings { met_within, ..Settings::for_dimension(structure.dimension(), 7, 1_000_000, None) };
+        search(&problem, &[structure.unit(&structure.start(range), range)], &settings)
+    }
+
+    #[test]
+    fn a_search_with_no_met_shape_by_met_within_gives_up_there_and_a_met_one_goes_on() {
+        // A bound that allows nothing: every shape scores the same violation, so the search
+        // stalls at its 80th generation (twice the patience), or gives up at the 5th.
+        let (stalled, given_up) = (search_tracking(true, None), search_tracking(true, Some(5)));
+        assert_eq!(stalled.score, Score::Violated { db: NOTHING_ALLOWED_DB, bound: Some(0) });
+        assert_eq!(stalled.generations, 80);
+        assert!(!given_up.score.is_met() && given_up.generations == 5);
+        assert_eq!(given_up.evaluations, 6 * population_size(3));
+        assert_eq!(given_up.stopped, None);
+        // A spread of 6 dB is met within 5 generations; the search then lowers the cost as it would without
+        // the limit.
+        let (free, limited) = (search_tracking(false, None), search_tracking(false, Some(5)));
+        assert!(limited.score.is_met() && limited.generations > 5);
+        assert_eq!((limited.score, limited.generations), (free.score, free.generations));
+    }
 }
