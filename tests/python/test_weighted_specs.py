@@ -39,8 +39,8 @@ MS = 1.7
 WD = constant(700.0, 0.01, 10.0)
 # |K S| <= 0.00305 V/N on 0.01..1000 rad/s: 1.3 % below the default design's 0.003091 V/N at 101.6
 # rad/s. No design is found for it (issue 22's note): with 0.00305, 0.003 and 0.003 on 30..1000 or
-# 80..1000 rad/s alike, the closest candidate misses the Wu bound at the lowest frequency of its
-# range by 4e-8 to 3e-7 dB after the whole budget.
+# 80..1000 rad/s alike, the closest candidate (a loop whose |K| falls from about 21 rad/s) misses
+# the Wu bound at 13 to 81 rad/s by 4e-8 to 3e-7 dB after the whole budget.
 WU = constant(0.00305, 0.01, 1000.0)
 # The specs the default design is checked against: each violated.
 CONSTANT = {"sensitivity": constant(MS, 0.01, 1000.0), "input_disturbance": WD, "control_effort": WU}
@@ -171,7 +171,7 @@ def test_design_for_ms_meets_it(ms, tmp_path):
 
 
 WU_NOT_FOUND = pytest.mark.xfail(
-    strict=True, reason="no design found for a Wu below the default design's: a miss of 1e-7 dB at the Wu range's lowest frequency"
+    strict=True, reason="no design found for a Wu below the default design's: the closest candidate misses it by 1e-7 dB"
 )
 
 

@@ -476,13 +476,13 @@ mod tests {
     use crate::qft::structures::Structure;
     use crate::qft::templates::Template;
 
-    /// The tracking bound at 1 rad/s of the paper's box for a spread of `allowed_db`, with
-    /// nothing allowed at any phase where `empty`.
-    fn tracking_bound(allowed_db: f64, empty: bool) -> (Bound, Plant) {
+    /// The tracking bound at 1 rad/s of the paper's box for a spread of 6 dB, with nothing
+    /// allowed at any phase where `empty`.
+    fn tracking_bound(empty: bool) -> (Bound, Plant) {
         let u = UncertaintyBox::paper();
         let plants = grid(&u, &Param::ALL, 2).unwrap();
         let t = Template::new(&plants, &u.nominal(), 1.0);
-        let mut bound = Bound::new(PointSpec::Tracking { allowed_db }, &t, 5.0, 0.05);
+        let mut bound = Bound::new(PointSpec::Tracking { allowed_db: 6.0 }, &t, 5.0, 0.05);
         if empty {
             bound.allowed.iter_mut().for_each(Vec::clear);
         }
@@ -492,7 +492,7 @@ mod tests {
     /// `pdd2` against [`tracking_bound`], giving up after `met_within` generations without a met
     /// shape.
     fn search_tracking(empty: bool, met_within: Option<usize>) -> Searched {
-        let (bound, nominal) = tracking_bound(6.0, empty);
+        let (bound, nominal) = tracking_bound(empty);
         let structure = Structure::by_name("pdd2").unwrap();
         let range = (0.01, 1000.0);
         let problem = Problem::new(structure, std::slice::from_ref(&bound), &nominal, range);
@@ -510,8 +510,8 @@ mod tests {
         assert!(!given_up.score.is_met() && given_up.generations == 5);
         assert_eq!(given_up.evaluations, 6 * population_size(3));
         assert_eq!(given_up.stopped, None);
-        // A spread of 6 dB is met within 5 generations; the search then lowers the cost as it would without
-        // the limit.
+        // A spread of 6 dB is met within 5 generations; the search then lowers the cost as it
+        // would without the limit.
         let (free, limited) = (search_tracking(false, None), search_tracking(false, Some(5)));
         assert!(limited.score.is_met() && limited.generations > 5);
         assert_eq!((limited.score, limited.generations), (free.score, free.generations));
