@@ -131,42 +131,31 @@ impl Poly {
         Ok(schur.complex_eigenvalues().iter().copied().collect())
     }
 
-    /// Refines approximate roots in place by the Aberth-Ehrlich iteration (Newton's method on
-    /// each root, repelled from the others so that no two guesses settle on one root): the warm
-    /// start for a family of nearby polynomials such as a plant grid, far cheaper than an
-    /// eigenvalue solve.
-    ///
-    /// Returns true only when it has found `degree` distinct roots, each to a relative step
-    /// below 1e-10: then they are all the roots. Anything else (a wrong number of guesses, no
-    /// convergence in 30 sweeps, two roots closer than 1e-6 of their size) returns false, and
-    /// the caller falls back to [`Poly::roots`].
-    pub fn polish_roots(&self, z: &mut [Complex64]) -> bool {
-        let n = self.degree();
-        if z.len() != n || n == 0 {
+    /// True when every root lies in the open left half-plane (a Hurwitz polynomial), by the
+    /// Routh array: every entry of its first column has the leading coefficient's sign. A zero
+    /// there means a root on the imaginary axis or to its right, so false; so is a polynomial
+    /// with a non-finite coefficient, and the zero polynomial. It answers what
+    /// `roots().all(re < 0)` does for a fraction of the work (no eigenvalue iteration), which
+    /// is what a stability check over a whole plant grid needs.
+    pub fn is_hurwitz(&self) -> bool {
+        let sign = self.leading().signum();
+        let a: Vec<f64> = self.coeffs.iter().map(|c| c * sign).collect();
+        // Every coefficient positive is necessary; it also refuses NaN, infinities and zero.
+        if !a.iter().all(|c| *c > 0.0 && c.is_finite()) {
             return false;
         }
-        for _ in 0..30 {
-            let mut converged = true;
-            for k in 0..n {
-                let (mut p, mut dp) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-                for &c in &self.coeffs {
-                    dp = dp * z[k] + p;
-                    p = p * z[k] + c;
-                }
-                let newton = p / dp;
-                let repulsion: Complex64 = (0..n).filter(|&j| j != k).map(|j| (z[k] - z[j]).inv()).sum();
-                let step = newton / (1.0 - newton * repulsion);
-                if !step.is_finite() {
-                    return false;
-                }
-                z[k] -= step;
-                converged &= step.norm() <= 1e-10 * z[k].norm();
+        let mut upper: Vec<f64> = a.iter().step_by(2).copied().collect();
+        let mut pivot: Vec<f64> = a.iter().skip(1).step_by(2).copied().collect();
+        for _ in 1..self.degree() {
+            let ratio = upper[0] / pivot[0];
+            let next: Vec<f64> =
+                (1..upper.len()).map(|j| upper[j] - ratio * pivot.get(j).copied().unwrap_or(0.0)).collect();
+            if !(next[0] > 0.0 && next[0].is_finite()) {
+                return false;
             }
-            if converged {
-                return (0..n).all(|i| (i + 1..n).all(|j| (z[i] - z[j]).norm() > 1e-6 * z[i].norm()));
-            }
+            upper = std::mem::replace(&mut pivot, next);
         }
-        false
+        true
     }
 
     /// Fails with [`LtiError::NotFinite`] if a coefficient is NaN or infinite; `what` names the
@@ -223,23 +212,23 @@ mod tests {
     }
 
     #[test]
-    fn polishing_finds_every_root_from_nearby_guesses_or_refuses() {
-        // (s + 1)(s + 2)(s^2 + 2 s + 5) = s^4 + 5 s^3 + 13 s^2 + 19 s + 10.
-        let p = Poly::new(vec![1.0, 5.0, 13.0, 19.0, 10.0]);
-        let c = |re, im| Complex64::new(re, im);
-        let mut z = [c(-1.1, 0.0), c(-1.9, 0.05), c(-0.9, 2.1), c(-0.9, -2.1)];
-        assert!(p.polish_roots(&mut z));
-        for (got, want) in z.iter().zip([c(-1.0, 0.0), c(-2.0, 0.0), c(-1.0, 2.0), c(-1.0, -2.0)]) {
-            assert!((got - want).norm() < 1e-12, "{got} vs {want}");
-        }
-        // Two guesses near one root: the repulsion drives one of them to the root it was missing.
-        let mut twice = [c(-1.01, 0.0), c(-0.99, 0.0), c(-0.9, 2.1), c(-0.9, -2.1)];
-        assert!(p.polish_roots(&mut twice));
-        assert!(twice.iter().any(|z| (z - c(-2.0, 0.0)).norm() < 1e-9), "{twice:?}");
-        // A double root cannot be told apart within the distinctness margin: refused.
-        let double = Poly::new(vec![1.0, 2.0, 1.0]);
-        assert!(!double.polish_roots(&mut [c(-1.1, 0.0), c(-0.9, 0.0)]));
-        assert!(!p.polish_roots(&mut [c(-1.0, 0.0)]));
+    fn the_routh_array_tells_hurwitz_polynomials_from_the_rest() {
+        let c = Complex64::new;
+        let of = |roots: &[Complex64]| Poly::from_roots(roots).is_hurwitz();
+        // (s + 1)(s + 2)(s^2 + 2 s + 5), and a pole pair damped by 1e-4 of its size.
+        assert!(of(&[c(-1.0, 0.0), c(-2.0, 0.0), c(-1.0, 2.0), c(-1.0, -2.0)]));
+        assert!(of(&[c(-1e-3, 10.0), c(-1e-3, -10.0), c(-3.0, 0.0), c(-500.0, 0.0)]));
+        // The same pair just right of the axis, on it, and a real root at the origin.
+        assert!(!of(&[c(1e-3, 10.0), c(1e-3, -10.0), c(-3.0, 0.0), c(-500.0, 0.0)]));
+        assert!(!of(&[c(0.0, 10.0), c(0.0, -10.0), c(-3.0, 0.0)]));
+        assert!(!of(&[c(0.0, 0.0), c(-3.0, 0.0)]));
+        // s^3 + s^2 + 2 s + 24: every coefficient positive, yet a1 a2 < a0 a3 (roots 1 +- 2.65j).
+        assert!(!Poly::new(vec![1.0, 1.0, 2.0, 24.0]).is_hurwitz());
+        // The sign of the leading coefficient does not matter; degree 0 has no roots.
+        assert!(Poly::new(vec![-1.0, -3.0, -2.0]).is_hurwitz());
+        assert!(Poly::constant(2.0).is_hurwitz());
+        assert!(!Poly::new(vec![1.0, f64::NAN, 1.0]).is_hurwitz());
+        assert!(!Poly::constant(0.0).is_hurwitz());
     }
 
     #[test]

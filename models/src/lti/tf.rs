@@ -89,7 +89,7 @@ impl Tf {
     /// closed-loop pole in the open left half plane: the roots of `den_g den_k + num_g num_k`.
     pub fn feedback_is_stable(&self, controller: &Tf) -> bool {
         let characteristic = self.den.mul(&controller.den).add(&self.num.mul(&controller.num));
-        characteristic.roots().is_ok_and(|r| r.iter().all(|z| z.re < 0.0))
+        characteristic.is_hurwitz()
     }
 
     /// `self + other` (the two blocks in parallel).

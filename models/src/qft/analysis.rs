@@ -14,7 +14,6 @@ use num_complex::Complex64;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::lti::poly::Poly;
 use crate::lti::tf::{Tf, db};
 use crate::plant::Plant;
 use crate::qft::design::Design;
@@ -187,14 +186,13 @@ pub fn analyze_unless(
                 return None;
             }
             let mut e = Extremes::new(freqs.len());
-            let mut poles = Vec::new();
             for p in chunk {
                 design_frequencies(p, freqs, &k_design, &f2, &mut e);
                 if let (t2, Some(i)) = worst_closed_loop(p, &dense_loop, e.worst_t2) {
                     e.worst_t2 = t2;
                     e.worst_index = i;
                 }
-                e.unstable += usize::from(!closed_loop_stable(p, &design.controller, &mut poles));
+                e.unstable += usize::from(!p.tf().feedback_is_stable(&design.controller));
             }
             Some(e)
         })
@@ -395,22 +393,6 @@ fn min_g2_over_t2_portable(kernel: &DenseKernel, dl: &DenseLoop) -> f64 {
     (tail..dl.w.len()).map(|i| kernel.g2_over_t2_at(dl, i)).fold(least, f64::min)
 }
 
-/// True when every root of `den_G den_K + num_G num_K` has a negative real part.
-///
-/// `roots` carries the closed-loop poles of the previous plant of the sweep: neighbouring plants
-/// have nearby poles, so Newton polishing from them usually replaces the eigenvalue solve.
-fn closed_loop_stable(p: &Plant, k: &Tf, roots: &mut Vec<Complex64>) -> bool {
-    let g = p.tf();
-    let characteristic: Poly = g.den.mul(&k.den).add(&g.num.mul(&k.num));
-    if !characteristic.polish_roots(roots) {
-        match characteristic.roots() {
-            Ok(r) => *roots = r,
-            Err(_) => return false,
-        }
-    }
-    roots.iter().all(|r| r.re < 0.0)
-}
-
 /// The first frequency where `|sys|` falls through `level_db`, refined by bisection in log
 /// frequency between the dense-grid points that bracket it; `None` if it never does.
 pub fn first_crossing(sys: &Tf, dense: &[f64], level_db: f64) -> Option<f64> {
@@ -479,29 +461,29 @@ mod tests {
         // Ten times the paper's gain destabilises the nominal loop.
         let a = UncertaintyBox::paper();
         let mut d = Design::paper();
-        assert!(closed_loop_stable(&a.nominal(), &d.controller, &mut Vec::new()));
+        assert!(a.nominal().tf().feedback_is_stable(&d.controller));
         d.controller.num = d.controller.num.scale(10.0);
-        assert!(!closed_loop_stable(&a.nominal(), &d.controller, &mut Vec::new()));
+        assert!(!a.nominal().tf().feedback_is_stable(&d.controller));
     }
 
     #[test]
-    fn warm_started_poles_equal_the_eigenvalue_poles_over_the_grid() {
+    fn the_routh_stability_test_agrees_with_the_eigenvalue_poles_over_the_grid() {
+        // The paper's K, ten times its gain (unstable for some plants) and a third of it, on
+        // every plant of the 3^10 grid: the Routh array against numpy's method (companion
+        // eigenvalues).
         let k = Design::paper().controller;
-        let mut warm = Vec::new();
-        let (mut polished, mut worst) = (0, 0.0f64);
-        for p in grid(&UncertaintyBox::paper(), &Param::ALL, 3).unwrap().iter().step_by(7) {
-            let g = p.tf();
-            let ch = g.den.mul(&k.den).add(&g.num.mul(&k.num));
-            let cold = ch.roots().unwrap();
-            polished += usize::from(ch.polish_roots(&mut warm.clone()));
-            closed_loop_stable(p, &k, &mut warm);
-            // Every eigenvalue pole has a polished pole next to it (the polished ones are distinct).
-            for a in &cold {
-                let nearest = warm.iter().map(|b| (a - b).norm()).fold(f64::INFINITY, f64::min);
-                worst = worst.max(nearest / a.norm());
+        let plants = grid(&UncertaintyBox::paper(), &Param::ALL, 3).unwrap();
+        for gain in [1.0, 10.0, 0.3] {
+            let k = Tf { num: k.num.scale(gain), den: k.den.clone() };
+            let mut unstable = 0;
+            for p in plants.iter().step_by(3) {
+                let g = p.tf();
+                let poles = g.den.mul(&k.den).add(&g.num.mul(&k.num)).roots().unwrap();
+                let by_poles = poles.iter().all(|z| z.re < 0.0);
+                assert_eq!(g.feedback_is_stable(&k), by_poles, "gain {gain}, plant {p:?}, poles {poles:?}");
+                unstable += usize::from(!by_poles);
             }
+            assert_eq!(unstable > 0, gain == 10.0, "gain {gain}: {unstable} unstable");
         }
-        assert!(worst < 1e-9, "worst relative pole difference {worst}");
-        assert!(polished > 0, "the warm start was never used");
     }
 }

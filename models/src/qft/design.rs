@@ -37,8 +37,8 @@ use crate::qft::DesignError;
 use crate::qft::specs::{Specs, Weighted, WeightedSpec, dense_grid};
 
 /// The highest order (degree of `num` or `den`) of any transfer function of a design file. The
-/// richest structure of the library is of order 7; the analysis's cost grows with the order
-/// cubed (closed-loop poles of every plant), and order 100 takes minutes.
+/// richest structure of the library is of order 7; the analysis's work grows with the order (every
+/// plant's closed loop at every dense frequency, and its Routh array).
 pub const MAX_ORDER: usize = 12;
 
 /// The most design frequencies a file may give (each adds a template and its bounds).

@@ -21,8 +21,9 @@
 //! 5. **Prefilter** ([`crate::qft::prefilter`]): bands from the closed-loop extremes over the plant
 //!    grid at the design and dense frequencies, LP fit.
 //! 6. **Verify**: the full analysis of `K` and `F` (tracking, `|F T|` within the bounds, `M` on
-//!    the dense grid, closed-loop poles of every plant), and `|F T|` within the bounds on the dense
-//!    tracking grid; a design that misses any spec is an error, never a result.
+//!    the dense grid, closed-loop stability of every plant by the Routh array), and `|F T|`
+//!    within the bounds on the dense tracking grid; a design that misses any spec is an error,
+//!    never a result.
 //!
 //! Each structure of the library ([`crate::qft::structures::LIBRARY`], simplest first) is tried
 //! in turn within the work budget (score evaluations, [`Options::budget`]), first with the

@@ -14,12 +14,12 @@
 //! The nominal closed loop changes stability only where the loop passes through `-1`: at a
 //! phase crossover `w_pc` of `G0 S` (phase -180 degrees, modulo 360), at the gain
 //! `k = 1/|G0 S(j w_pc)|`. Those gains cut the gain axis into segments of constant stability;
-//! one root test per segment gives the stabilizing gains. A segment above the first (a
+//! one stability test (the Routh array) per segment gives the stabilizing gains. A segment above the first (a
 //! conditionally stable loop) is kept only 6 dB (`DOWNWARD_MARGIN_DB`) above its lower end, so that
 //! the loop stays stable when the plant's gain drops, as it does over a plant set with an
 //! uncertain valve gain. The phase crossovers are searched on
 //! [`crate::qft::structures::GRID`] log-spaced frequencies; the engine's robust analysis then
-//! finds the closed-loop poles of every plant, so a crossing missed between two of them cannot
+//! tests the closed loop of every plant, so a crossing missed between two of them cannot
 //! pass unseen.
 //!
 //! The bounds cannot see every unstable plant: a plant whose type differs from the nominal's
@@ -60,7 +60,7 @@ const NOTHING_ALLOWED_DB: f64 = 60.0;
 /// nominal loop passes through `-1`.
 const STABILITY_MARGIN_DB: f64 = 0.1;
 
-/// The violation (dB) charged for a shape whose gains meet every set but fail the root test.
+/// The violation (dB) charged for a shape whose gains meet every set but fail the stability test.
 const MISSED_CROSSOVER_DB: f64 = 3.0;
 
 /// How far above the lower end of a segment of stabilizing gains (a conditionally stable loop)
