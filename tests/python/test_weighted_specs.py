@@ -37,11 +37,11 @@ def constant(value, lo, hi):
 MS = 1.7
 # |G S| <= 700 N/V on 0.01..10 rad/s: 24 % below the default design's 922.7 N/V at 10 rad/s.
 WD = constant(700.0, 0.01, 10.0)
-# |K S| <= 0.00305 V/N on 0.01..1000 rad/s: 1.3 % below the default design's 0.003091 V/N at 101.6
-# rad/s. No design is found for it (issue 22's note): with 0.00305, 0.003 and 0.003 on 30..1000 or
-# 80..1000 rad/s alike, the closest candidate (a loop whose |K| falls from about 21 rad/s) misses
-# the Wu bound at 13 to 81 rad/s by 4e-8 to 3e-7 dB after the whole budget.
-WU = constant(0.00305, 0.01, 1000.0)
+# |K S| <= 0.003 V/N on 0.01..1000 rad/s: 2.9 % below the default design's 0.003091 V/N at 101.6
+# rad/s. Designed (pdd2-2-lead-lags, 1.929e-3 V/N) since the search scores every shape against the
+# nominal loop's stabilizing gains too; before, shapes that missed the Wu bound by 1e-7 dB at gains
+# that destabilized the nominal loop drew every search to them, and no design was found.
+WU = constant(0.003, 0.01, 1000.0)
 # The specs the default design is checked against: each violated.
 CONSTANT = {"sensitivity": constant(MS, 0.01, 1000.0), "input_disturbance": WD, "control_effort": WU}
 # Frequency-dependent weights for the agreement on the paper's design, each range starting or
@@ -170,12 +170,7 @@ def test_design_for_ms_meets_it(ms, tmp_path):
     assert_designed_for(tmp_path, "sensitivity", constant(ms, 0.01, 1000.0), "--ms", ms)
 
 
-WU_NOT_FOUND = pytest.mark.xfail(
-    strict=True, reason="no design found for a Wu below the default design's: the closest candidate misses it by 1e-7 dB"
-)
-
-
-@pytest.mark.parametrize("key", ["input_disturbance", pytest.param("control_effort", marks=WU_NOT_FOUND)])
+@pytest.mark.parametrize("key", ["input_disturbance", "control_effort"])
 def test_design_for_a_weighted_spec_file_meets_it(key, default_design, tmp_path):
     """`qft design --specs FILE` with the paper's specs and WD or WU: met by numpy, and every spec
     of the default design."""

@@ -154,11 +154,16 @@ impl<'a> Problem<'a> {
             let next = intersect(&set, a);
             (!next.is_empty()).then_some(next)
         });
-        // Without a gain meeting every bound the stabilizing gains are not needed: the violation
-        // is the bounds' alone.
-        let Some(admissible) = admissible else { return least_violation(&sets, false) };
         let on_grid: Vec<Complex64> = self.grid.iter().map(|&w| shape.freqresp(w)).collect();
         let stabilizing = self.stabilizing(&shape, &on_grid);
+        // Without a gain meeting every bound the violation is still measured against the
+        // stabilizing gains too: a shape that nearly meets the bounds only at gains that destabilize
+        // the nominal loop is far from a design (measured on a |K S| spec, such shapes missed the
+        // bounds alone by 1e-7 dB and drew every search to them).
+        let Some(admissible) = admissible else {
+            sets.push(stabilizing);
+            return least_violation(&sets, true);
+        };
         // The least gain of each candidate interval, its stability tested by the roots (a phase
         // crossover beyond the scan frequencies would escape the sets). A set open below would let
         // the gain vanish: no integral action left.
@@ -515,5 +520,39 @@ mod tests {
         let (free, limited) = (search_tracking(false, None), search_tracking(false, Some(5)));
         assert!(limited.score.is_met() && limited.generations > 5);
         assert_eq!((limited.score, limited.generations), (free.score, free.generations));
+    }
+
+    #[test]
+    fn a_shape_whose_bounds_nearly_meet_only_at_destabilizing_gains_scores_its_distance_to_stability() {
+        // pdd2 at its start on the paper's nominal plant: the nominal loop is stable for loop
+        // gains below `top` dB alone (a phase crossover above). Two bounds at 10 rad/s, each the
+        // same at every phase, allow k >= top + 20 and k <= top + 18 dB: 2 dB apart, both far in
+        // the destabilizing gains.
+        let nominal = UncertaintyBox::paper().nominal();
+        let structure = Structure::by_name("pdd2").unwrap();
+        let range = (0.01, 1000.0);
+        let u = structure.unit(&structure.start(range), range);
+        let free = Problem::new(structure, &[], &nominal, range);
+        let shape = free.shape(&u);
+        let on_grid: Vec<Complex64> = free.grid.iter().map(|&w| shape.freqresp(w)).collect();
+        let stabilizing = free.stabilizing(&shape, &on_grid);
+        assert_eq!(stabilizing.len(), 1, "{stabilizing:?}");
+        let top = stabilizing[0].hi;
+        assert!(stabilizing[0].lo == f64::NEG_INFINITY && top.is_finite());
+        let l0_db = crate::lti::tf::db((nominal.tf().freqresp(10.0) * shape.freqresp(10.0)).norm());
+        let flat = |iv: Interval| {
+            let phases: Vec<f64> = (0..72).map(|k| -5.0 * k as f64).collect();
+            Bound { kind: BoundKind::Stability, w: 10.0, allowed: vec![vec![iv]; phases.len()], phases }
+        };
+        let bounds = [
+            flat(Interval { lo: l0_db + top + 20.0, hi: f64::INFINITY }),
+            flat(Interval { lo: f64::NEG_INFINITY, hi: l0_db + top + 18.0 }),
+        ];
+        // The bounds alone are missed by 2 dB (at either end); the least worst distance to them and
+        // to the stabilizing gains is 18 dB, at top + 18, and it is stability's.
+        let Score::Violated { db, bound } = Problem::new(structure, &bounds, &nominal, range).score(&u) else {
+            panic!("no gain meets both bounds");
+        };
+        assert!((db - 18.0).abs() < 1e-9 && bound.is_none(), "{db} dB at {bound:?}");
     }
 }
