@@ -136,7 +136,8 @@ impl Poly {
     /// there means a root on the imaginary axis or to its right, so false; so is a polynomial
     /// with a non-finite coefficient, and the zero polynomial. It answers what
     /// `roots().all(re < 0)` does for a fraction of the work (no eigenvalue iteration), which
-    /// is what a stability check over a whole plant grid needs.
+    /// is what a stability check over a whole plant grid needs; for roots within rounding of the
+    /// imaginary axis either answer is a matter of rounding.
     pub fn is_hurwitz(&self) -> bool {
         let sign = self.leading().signum();
         let a: Vec<f64> = self.coeffs.iter().map(|c| c * sign).collect();
@@ -147,9 +148,9 @@ impl Poly {
         let mut upper: Vec<f64> = a.iter().step_by(2).copied().collect();
         let mut pivot: Vec<f64> = a.iter().skip(1).step_by(2).copied().collect();
         for _ in 1..self.degree() {
-            let ratio = upper[0] / pivot[0];
-            let next: Vec<f64> =
-                (1..upper.len()).map(|j| upper[j] - ratio * pivot.get(j).copied().unwrap_or(0.0)).collect();
+            let next: Vec<f64> = (1..upper.len())
+                .map(|j| pivot.get(j).map_or(upper[j], |p| upper[j] - upper[0] * (p / pivot[0])))
+                .collect();
             if !(next[0] > 0.0 && next[0].is_finite()) {
                 return false;
             }

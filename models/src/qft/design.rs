@@ -37,8 +37,9 @@ use crate::qft::DesignError;
 use crate::qft::specs::{Specs, Weighted, WeightedSpec, dense_grid};
 
 /// The highest order (degree of `num` or `den`) of any transfer function of a design file. The
-/// richest structure of the library is of order 7; the analysis's work grows with the order (every
-/// plant's closed loop at every dense frequency, and its Routh array).
+/// richest structure of the library is of order 5 and a default prefilter of order 6 at most; the
+/// analysis's work grows with the order (every plant's closed loop at every dense frequency, and
+/// its Routh array).
 pub const MAX_ORDER: usize = 12;
 
 /// The most design frequencies a file may give (each adds a template and its bounds).

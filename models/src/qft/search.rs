@@ -60,7 +60,8 @@ const NOTHING_ALLOWED_DB: f64 = 60.0;
 /// nominal loop passes through `-1`.
 const STABILITY_MARGIN_DB: f64 = 0.1;
 
-/// The violation (dB) charged for a shape whose gains meet every set but fail the stability test.
+/// The violation (dB) charged for a shape whose gains meet every set but fail the stability test,
+/// and added to the bounds' miss of a shape that no gain keeps nominally stable.
 const MISSED_CROSSOVER_DB: f64 = 3.0;
 
 /// How far above the lower end of a segment of stabilizing gains (a conditionally stable loop)
@@ -161,10 +162,18 @@ impl<'a> Problem<'a> {
         // the nominal loop is far from a design (measured on a |K S| spec, such shapes missed the
         // bounds alone by 1e-7 dB and drew every search to them).
         let Some(admissible) = admissible else {
+            if stabilizing.is_empty() {
+                // No gain keeps the nominal loop stable: the bounds' miss, charged as a clear
+                // violation on top, so that such shapes still rank among themselves.
+                return match least_violation(&sets, false) {
+                    Score::Violated { db, .. } => Score::Violated { db: db + MISSED_CROSSOVER_DB, bound: None },
+                    met => met,
+                };
+            }
             sets.push(stabilizing);
             return least_violation(&sets, true);
         };
-        // The least gain of each candidate interval, its stability tested by the roots (a phase
+        // The least gain of each candidate interval, its stability tested by the Routh array (a phase
         // crossover beyond the scan frequencies would escape the sets). A set open below would let
         // the gain vanish: no integral action left.
         let met = intersect(&admissible, &stabilizing)
