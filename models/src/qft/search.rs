@@ -14,10 +14,10 @@
 //! The nominal closed loop changes stability only where the loop passes through `-1`: at a
 //! phase crossover `w_pc` of `G0 S` (phase -180 degrees, modulo 360), at the gain
 //! `k = 1/|G0 S(j w_pc)|`. Those gains cut the gain axis into segments of constant stability;
-//! one stability test (the Routh array) per segment gives the stabilizing gains. A segment above the first (a
-//! conditionally stable loop) is kept only 6 dB (`DOWNWARD_MARGIN_DB`) above its lower end, so that
-//! the loop stays stable when the plant's gain drops, as it does over a plant set with an
-//! uncertain valve gain. The phase crossovers are searched on
+//! one stability test (the Routh array) per segment gives the stabilizing gains. A segment above
+//! the first (a conditionally stable loop) is kept only 6 dB (`DOWNWARD_MARGIN_DB`) above its
+//! lower end, so that the loop stays stable when the plant's gain drops, as it does over a plant
+//! set with an uncertain valve gain. The phase crossovers are searched on
 //! [`crate::qft::structures::GRID`] log-spaced frequencies; the engine's robust analysis then
 //! tests the closed loop of every plant, so a crossing missed between two of them cannot
 //! pass unseen.
