@@ -469,7 +469,7 @@ mod tests {
     #[test]
     fn the_routh_stability_test_agrees_with_the_eigenvalue_poles_over_the_grid() {
         // The paper's K, ten times its gain (unstable for some plants) and a third of it, on
-        // every plant of the 3^10 grid: the Routh array against numpy's method (companion
+        // every third plant of the 3^10 grid: the Routh array against numpy's method (companion
         // eigenvalues).
         let k = Design::paper().controller;
         let plants = grid(&UncertaintyBox::paper(), &Param::ALL, 3).unwrap();
