@@ -76,6 +76,15 @@ impl Poly {
         self.coeffs.iter().fold(Complex64::new(0.0, 0.0), |acc, &c| acc * s + c)
     }
 
+    /// Evaluates at `s = jw` on the imaginary axis: Horner's rule with `(a + jb) jw = -bw + jaw`
+    /// written out, a third of the flops of [`Poly::eval`] with the same result (the products
+    /// with the zero real part of `s` only ever add a signed zero). The frequency responses of the
+    /// search and the analysis go through it.
+    pub fn eval_jw(&self, w: f64) -> Complex64 {
+        let (re, im) = self.coeffs.iter().fold((0.0, 0.0), |(a, b): (f64, f64), &c| (c - b * w, a * w));
+        Complex64::new(re, im)
+    }
+
     /// Evaluates at a real point.
     pub fn eval_real(&self, x: f64) -> f64 {
         self.coeffs.iter().fold(0.0, |acc, &c| acc * x + c)
@@ -195,6 +204,25 @@ mod tests {
         let p = Poly::new(vec![1.0, 0.0, 1.0]);
         assert!(p.eval(Complex64::new(0.0, 1.0)).norm() < 1e-15);
         assert_eq!(p.eval(Complex64::new(1.0, 1.0)), Complex64::new(1.0, 2.0));
+    }
+
+    #[test]
+    fn evaluation_on_the_imaginary_axis_is_horner_at_jw_bit_for_bit() {
+        // (s + 1)^3 = s^3 + 3 s^2 + 3 s + 1 at s = 2j: (1 - 3 w^2) + j (3 w - w^3) = -11 - 2j.
+        let p = Poly::new(vec![1.0, 3.0, 3.0, 1.0]);
+        assert_eq!(p.eval_jw(2.0), Complex64::new(-11.0, -2.0));
+        // The same bits as the general Horner rule, on a polynomial with inexact coefficients.
+        let q = Poly::new(vec![
+            1.2253690018942263e-7,
+            4.3645891232293856e-5,
+            0.002997456187554316,
+            0.13155139809346494,
+            1.0,
+            0.0,
+        ]);
+        for w in [1e-3, 0.37, 17.1, 105.8, 3.3e4] {
+            assert_eq!(q.eval_jw(w), q.eval(Complex64::new(0.0, w)), "w = {w}");
+        }
     }
 
     #[test]

@@ -67,7 +67,7 @@ impl Tf {
 
     /// Frequency response at `w` rad/s, `G(jw)`.
     pub fn freqresp(&self, w: f64) -> Complex64 {
-        self.eval(Complex64::new(0.0, w))
+        self.num.eval_jw(w) / self.den.eval_jw(w)
     }
 
     /// Gain in dB at `w` rad/s.

@@ -105,8 +105,11 @@ pub struct Problem<'a> {
     pub bounds: &'a [Bound],
     /// The frequency range of the variables (rad/s).
     pub frequencies: (f64, f64),
-    /// `G0(jw)` at each bound's frequency.
+    /// The bounds' frequencies, each once (several bounds share one), and `G0(jw)` there.
+    frequencies_of_bounds: Vec<f64>,
     g0_at_bounds: Vec<Complex64>,
+    /// Each bound's place in `frequencies_of_bounds`.
+    bound_at: Vec<usize>,
     /// The scan frequencies ([`crate::qft::structures::grid`]).
     grid: Vec<f64>,
     /// The plants whose nominal closed loop must be stable (the nominal first), with `G(jw)` on
@@ -117,9 +120,29 @@ pub struct Problem<'a> {
 impl<'a> Problem<'a> {
     pub fn new(structure: &'static Structure, bounds: &'a [Bound], nominal: &Plant, frequencies: (f64, f64)) -> Self {
         let g0 = nominal.tf();
-        let g0_at_bounds = bounds.iter().map(|b| g0.freqresp(b.w)).collect();
+        let mut frequencies_of_bounds: Vec<f64> = Vec::new();
+        let bound_at = bounds
+            .iter()
+            .map(|b| {
+                frequencies_of_bounds.iter().position(|&w| w == b.w).unwrap_or_else(|| {
+                    frequencies_of_bounds.push(b.w);
+                    frequencies_of_bounds.len() - 1
+                })
+            })
+            .collect();
+        let g0_at_bounds = frequencies_of_bounds.iter().map(|&w| g0.freqresp(w)).collect();
         let grid = grid(frequencies);
-        Problem { structure, bounds, frequencies, g0_at_bounds, grid, witnesses: Vec::new() }.with_witness(nominal)
+        Problem {
+            structure,
+            bounds,
+            frequencies,
+            frequencies_of_bounds,
+            g0_at_bounds,
+            bound_at,
+            grid,
+            witnesses: Vec::new(),
+        }
+        .with_witness(nominal)
     }
 
     /// The problem with `plant`'s closed loop required stable too.
@@ -138,17 +161,25 @@ impl<'a> Problem<'a> {
     /// The score of the shape at the unit point `u`.
     pub fn score(&self, u: &[f64]) -> Score {
         let shape = self.shape(u);
+        // The nominal loop's (gain dB, phase degrees) at each frequency of the bounds.
+        let loops: Vec<(f64, f64)> = self
+            .frequencies_of_bounds
+            .iter()
+            .zip(&self.g0_at_bounds)
+            .map(|(&w, g)| {
+                let l = g * shape.freqresp(w);
+                (10.0 * l.norm_sqr().log10(), l.arg().to_degrees())
+            })
+            .collect();
         let mut sets: Vec<Vec<Interval>> = self
             .bounds
             .iter()
-            .zip(&self.g0_at_bounds)
-            .map(|(b, g)| {
-                let l = g * shape.freqresp(b.w);
-                let gain = 10.0 * l.norm_sqr().log10();
-                b.allowed_at(l.arg().to_degrees())
-                    .iter()
-                    .map(|iv| Interval { lo: iv.lo - gain, hi: iv.hi - gain })
-                    .collect()
+            .zip(&self.bound_at)
+            .map(|(b, &i)| {
+                let (gain, phase) = loops[i];
+                let mut allowed = b.allowed_at(phase);
+                allowed.iter_mut().for_each(|iv| (iv.lo, iv.hi) = (iv.lo - gain, iv.hi - gain));
+                allowed
             })
             .collect();
         let admissible = sets.iter().try_fold(vec![Interval::ALL], |set, a| {
