@@ -184,7 +184,10 @@ fn check_plant_error(text: &str, e: &PlantError) -> Result<(), TestCaseError> {
         PlantError::NominalOutOfRange { param, nominal, min, max } => {
             prop_assert!(named(param) && !(min..=max).contains(&nominal) && msg.contains("nominal"), "{msg}");
         }
-        PlantError::Io { .. } | PlantError::UnknownVaried { .. } | PlantError::TooFewPoints { .. } => {
+        PlantError::Io { .. }
+        | PlantError::UnknownVaried { .. }
+        | PlantError::TooFewPoints { .. }
+        | PlantError::BadScale { .. } => {
             prop_assert!(false, "{e:?} cannot come from a text: {msg}");
         }
     }

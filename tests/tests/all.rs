@@ -163,3 +163,25 @@ fn the_plant_template_is_the_paper_plant_with_comments() {
     assert_eq!(String::from_utf8(qft(&["plant", "--template"]).stdout).unwrap(), text);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_scaled_plant_file_reads_back_as_the_scaled_box_and_a_bad_scale_names_the_fix() {
+    let dir = scratch("scale");
+    let (full, half) = (dir.join("full.toml"), dir.join("half.toml"));
+    assert!(qft(&["plant", "--template", "--out", full.to_str().unwrap()]).status.success());
+    let o = qft(&["plant", "--scale", "0.5", "--plant", full.to_str().unwrap(), "--out", half.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The paper's tau of 30..40 ms about 35 ms becomes 32.5..37.5 ms; the file reads back as
+    // the box the library scales.
+    let read = UncertaintyBox::from_file(&half).unwrap();
+    assert_eq!(read, UncertaintyBox::paper().scaled(0.5).unwrap());
+    let tau = read.range(models::plant::Param::Tau);
+    assert!((tau.min - 0.0325).abs() < 1e-15 && (tau.max - 0.0375).abs() < 1e-15, "{tau:?}");
+    for (scale, says) in [("-1", "give a finite number of at least 0"), ("2", "parameter `Kp`: field `min`")] {
+        let o = qft(&["plant", "--scale", scale]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(&format!("scaled by {scale}: ")) && stderr.contains(says), "{stderr}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

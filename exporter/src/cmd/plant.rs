@@ -1,6 +1,8 @@
 //! `qft plant --template`: the default plant file (the paper's actuator), commented, to start a
 //! plant of one's own from; `qft plant --zoo N --seed S --out DIR`: `N` plant files of the zoo
-//! ([`models::plant::zoo`]), actuators the engine was not tuned on.
+//! ([`models::plant::zoo`]), actuators the engine was not tuned on; `qft plant --scale S
+//! [--plant FILE]`: a box with every range scaled by `S` about its nominal
+//! ([`UncertaintyBox::scaled`]), to see what the box's corners cost a design.
 
 use super::Exit;
 use std::io::Write as _;
@@ -9,12 +11,13 @@ use std::path::PathBuf;
 use models::plant::{Param, UncertaintyBox};
 
 use super::CommandError;
+use super::inputs::{InputError, uncertainty};
 use crate::write::output::write_atomic;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Write the default plant file, with a comment on each parameter.
-    #[arg(long, required_unless_present = "zoo", conflicts_with = "zoo")]
+    #[arg(long, required_unless_present_any = ["zoo", "scale"], conflicts_with_all = ["zoo", "scale"])]
     template: bool,
     /// Write N plant files of the zoo (small to large actuators, tight to wide spreads) into
     /// the folder --out, with zoo.json listing each file's size and spread.
@@ -23,6 +26,13 @@ pub struct Args {
     /// Seed of the zoo: the same seed and N give the same plant files.
     #[arg(long, value_name = "N", default_value_t = 0, requires = "zoo")]
     seed: u64,
+    /// Write the box of --plant (default: the paper's) with every range scaled by S about its
+    /// nominal: 0.9 moves each min and max to 90 % of its distance from the nominal.
+    #[arg(long, value_name = "S", conflicts_with = "zoo", allow_negative_numbers = true)]
+    scale: Option<f64>,
+    /// The plant file --scale starts from; default: the paper's actuator (Table 1).
+    #[arg(long, value_name = "FILE.toml", requires = "scale")]
+    plant: Option<PathBuf>,
     /// Where to write: the plant file (default: standard output), or the zoo's folder.
     #[arg(long, value_name = "FILE.toml|DIR")]
     out: Option<PathBuf>,
@@ -57,7 +67,20 @@ pub fn run(args: &Args) -> Result<Exit, CommandError> {
     if let (Some(n), Some(dir)) = (args.zoo, &args.out) {
         return write_zoo(n as usize, args.seed, dir);
     }
-    let text = plant_file(&UncertaintyBox::paper());
+    let text = match args.scale {
+        Some(scale) => {
+            let from = args.plant.as_ref().map_or("the paper's actuator".into(), |p| p.display().to_string());
+            let scaled = uncertainty(args.plant.as_deref())?.scaled(scale).map_err(|e| InputError::PlantFile {
+                path: format!("{from} scaled by {scale}"),
+                source: Box::new(e),
+            })?;
+            format!(
+                "# qft plant --scale {scale}: {from} with every range scaled by {scale} about its nominal\n{}",
+                plant_file(&scaled)
+            )
+        }
+        None => plant_file(&UncertaintyBox::paper()),
+    };
     match &args.out {
         Some(path) => write_atomic(path, |w| w.write_all(text.as_bytes()))?,
         None => print!("{text}"),

@@ -54,6 +54,9 @@ pub enum PlantError {
     /// A name in a list of parameters to vary is not a parameter.
     #[error("`{name}` is not a parameter; choose from {allowed}")]
     UnknownVaried { name: String, allowed: String },
+    /// A box can only be scaled about its nominal by a finite factor of at least 0.
+    #[error("scale {scale} of the box is not allowed; give a finite number of at least 0 (1 is the box itself)")]
+    BadScale { scale: f64 },
     /// A grid needs at least one point per parameter.
     #[error("points per parameter must be at least 1, got {points}")]
     TooFewPoints { points: usize },

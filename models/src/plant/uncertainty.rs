@@ -43,6 +43,24 @@ impl UncertaintyBox {
         Ok(UncertaintyBox { ranges })
     }
 
+    /// The box with every range scaled by `scale` about its nominal: each of `min` and `max`
+    /// moves to `scale` times its distance from the nominal (0 is the nominal plant alone, 1 the
+    /// box itself, bit for bit). How a design's cost grows as the box approaches its full width
+    /// tells how much of it the box's corners take (`qft plant --scale`, `bench/scale.py`). A
+    /// scale above 1 that takes a value past its physical limit is refused as the plant file is.
+    pub fn scaled(&self, scale: f64) -> Result<UncertaintyBox, PlantError> {
+        if !(scale.is_finite() && scale >= 0.0) {
+            return Err(PlantError::BadScale { scale });
+        }
+        // Written from the ends, so that a scale of 1 leaves them as they are.
+        let ranges = self.ranges.map(|r| Range {
+            nominal: r.nominal,
+            min: (r.min + (1.0 - scale) * (r.nominal - r.min)).min(r.nominal),
+            max: (r.max - (1.0 - scale) * (r.max - r.nominal)).max(r.nominal),
+        });
+        UncertaintyBox::from_ranges(ranges)
+    }
+
     pub fn range(&self, p: Param) -> Range {
         self.ranges[p.index()]
     }
@@ -191,6 +209,29 @@ mod tests {
             UncertaintyBox::from_toml_str(&wrong).unwrap_err(),
             PlantError::WrongUnit { param: "C".into(), found: "m^3/bar".into(), expected: "m3/Pa".into() }
         );
+    }
+
+    #[test]
+    fn a_scaled_box_moves_each_end_toward_the_nominal_by_the_scale() {
+        let paper = UncertaintyBox::paper();
+        assert_eq!(paper.scaled(1.0).unwrap(), paper);
+        // Half the paper's box: tau 30..40 ms becomes 32.5..37.5 ms, Kp 0..5e-12 becomes
+        // 1.25e-12..3.75e-12; at 0 every range is the nominal alone.
+        let half = paper.scaled(0.5).unwrap();
+        let tau = half.range(Param::Tau);
+        assert!((tau.min - 0.0325).abs() < 1e-15 && (tau.max - 0.0375).abs() < 1e-15, "{tau:?}");
+        let kp = half.range(Param::Kp);
+        assert!((kp.min - 1.25e-12).abs() < 1e-25 && (kp.max - 3.75e-12).abs() < 1e-25, "{kp:?}");
+        let point = paper.scaled(0.0).unwrap();
+        assert!(Param::ALL.iter().all(|&p| {
+            let r = point.range(p);
+            r.min == r.nominal && r.max == r.nominal
+        }));
+        // Twice the box takes Kp below 0 (its range starts at 0): refused as the plant file is.
+        assert!(matches!(paper.scaled(2.0), Err(PlantError::Unphysical { ref param, .. }) if param == "Kp"));
+        for bad in [-0.1, f64::NAN, f64::INFINITY] {
+            assert!(matches!(paper.scaled(bad), Err(PlantError::BadScale { .. })), "{bad}");
+        }
     }
 
     #[test]
