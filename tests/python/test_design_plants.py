@@ -51,3 +51,22 @@ def test_design_meets_every_spec_by_the_numpy_reference(plant, tmp_path):
         f"worst |T|: qft {rust['worst_m']!r} at {rust['worst_m_frequency']} rad/s, "
         f"numpy {ref['worst_m']!r} at {ref['worst_m_frequency']} rad/s"
     )
+
+
+def test_a_design_a_restart_finds_climbs_on_to_the_richer_structures(tmp_path):
+    """Box 24 of the zoo (seed 1) scaled by 0.95 (`qft plant --scale`): no structure gives a
+    design on the first pass; a restart of `pdd2-lead-lag-low-pass` does, and the climb goes on
+    from it to `pdd2-lead-lag-notch`. The climb used to extend the last structure tried (the
+    notch) with the low-pass design's values, one too few, and panicked there."""
+    zoo = tmp_path / "zoo"
+    assert fs.run_qft("plant", "--zoo", "50", "--seed", "1", "--out", zoo).returncode == 0
+    plant = tmp_path / "scaled.toml"
+    p = fs.run_qft("plant", "--scale", "0.95", "--plant", zoo / "zoo-1-024.toml", "--out", plant)
+    assert p.returncode == 0, p.stderr
+    summary, written = dc.design(tmp_path, "--plant", plant)
+    tried = {t["structure"]: t for t in summary["tried"]}
+    low_pass = tried["pdd2-lead-lag-low-pass"]
+    assert low_pass["searches"] > 1 and low_pass["cost"] == summary["cost"], summary["tried"]
+    assert tried["pdd2-lead-lag-notch"]["searches"] > 1, "the climb did not go on to the notch"
+    ref = dc.analyze("the scaled zoo box's design", written, plant=na.load_plant(str(plant)))
+    dc.assert_tracking_and_stability(ref)

@@ -574,15 +574,17 @@ impl<'a> Run<'a> {
             }
             // Each structure a fair share of what is left, so that the first pass reaches them all.
             let share = self.work.remaining() / (structures.len() - i);
-            // The closest (or best) candidate of the structure tried before, where this one extends it.
-            let before = self.tried.last().and_then(|t| {
-                let values = match (&best, &t.closest) {
-                    (Some(b), _) => b.values.clone(),
-                    (None, Some(c)) if !c.values.is_empty() => c.values.clone(),
-                    _ => return None,
-                };
-                structure.extend(t.structure, &values, search_range(self.specs))
-            });
+            // The best design so far, or else the closest candidate of the structure tried before,
+            // where this structure extends its structure. After a restart the best design's
+            // structure need not be the last one tried.
+            let range = search_range(self.specs);
+            let before = match &best {
+                Some(b) => structure.extend(b.structure, &b.values, range),
+                None => self.tried.last().and_then(|t| {
+                    let c = t.closest.as_ref().filter(|c| !c.values.is_empty())?;
+                    structure.extend(t.structure, &c.values, range)
+                }),
+            };
             let ceiling = best.as_ref().map_or(f64::INFINITY, |b| (1.0 - RICHER_GAIN) * b.cost);
             // A larger reserve than the design's asks more of the loop: it cannot be cheaper.
             let reserves = best.as_ref().map_or(RESERVE_STEPS.len(), |b| reserve_steps_to(b.reserve, self.o));

@@ -98,11 +98,12 @@ impl Structure {
 
     /// Where the search of this structure starts from the values `x` of `other`'s best candidate,
     /// when `other`'s factors begin this structure's list: those values, then the start of the
-    /// factors this structure adds. `None` otherwise.
+    /// factors this structure adds. `None` otherwise, and where `x` is not as long as `other`'s
+    /// variables (values of some other structure).
     pub fn extend(&self, other: &Structure, x: &[f64], frequencies: (f64, f64)) -> Option<Vec<f64>> {
         let names = |s: &Structure| s.factors.iter().map(|f| f.name()).collect::<Vec<_>>();
         let (mine, theirs) = (names(self), names(other));
-        if theirs.len() > mine.len() || mine[..theirs.len()] != theirs[..] {
+        if x.len() != other.dimension() || theirs.len() > mine.len() || mine[..theirs.len()] != theirs[..] {
             return None;
         }
         Some(x.iter().copied().chain(self.factors[theirs.len()..].iter().flat_map(|f| f.start(frequencies))).collect())
@@ -166,6 +167,22 @@ mod tests {
         }
         let orders: Vec<usize> = LIBRARY.iter().map(Structure::order).collect();
         assert_eq!(orders, [1, 2, 3, 4, 5, 5]);
+    }
+
+    #[test]
+    fn a_structure_extends_only_the_values_of_a_structure_it_begins_with() {
+        let range = (0.01, 1000.0);
+        let by = |name| Structure::by_name(name).unwrap();
+        let (lead_lag, notch, low_pass) =
+            (by("pdd2-lead-lag"), by("pdd2-lead-lag-notch"), by("pdd2-lead-lag-low-pass"));
+        let x = lead_lag.start(range);
+        let extended = notch.extend(lead_lag, &x, range).unwrap();
+        assert_eq!(extended.len(), notch.dimension());
+        assert_eq!(&extended[..x.len()], &x[..]);
+        // The low-pass is not the notch's start; and values of another structure (the low-pass
+        // design's 7 given as the notch's 8) are refused, not cut into the factors.
+        assert_eq!(notch.extend(low_pass, &low_pass.start(range), range), None);
+        assert_eq!(notch.extend(notch, &low_pass.start(range), range), None);
     }
 
     #[test]
