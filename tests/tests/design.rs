@@ -88,7 +88,8 @@ fn design_and_verify(dir: &Path, plant: Option<&Path>, flags: &[&str]) -> (serde
     assert_eq!(floats(&summary["prefilter"]["num"]), design.prefilter.num.coeffs());
     assert_eq!(floats(&summary["prefilter"]["den"]), design.prefilter.den.coeffs());
     check_structure(&summary, &design, flags);
-    check_cost(&summary);
+    let uncertainty = plant.map_or_else(UncertaintyBox::paper, |p| UncertaintyBox::from_file(p).unwrap());
+    check_cost(&summary, &uncertainty);
     (summary, analysis)
 }
 
@@ -154,15 +155,15 @@ fn check_structure(summary: &serde_json::Value, design: &Design, flags: &[&str])
     assert!(summary["witnesses"].as_u64().is_some(), "{summary}");
 }
 
-/// `cost` is the high-frequency gain of the summary's controller, computed here from its
-/// coefficients: the peak of |K(jw)| from where it stops falling on (the integrator's fall), the
-/// limit at infinite frequency included; `paper_cost` is the paper's K's, the ratio of its
-/// leading coefficients.
-fn check_cost(summary: &serde_json::Value) {
+/// `cost` is the cost of feedback of the summary's controller, computed here from its
+/// coefficients and the nominal plant of `uncertainty`: the peak of |K(jw)| from the nominal
+/// loop's crossover on, the limit at infinite frequency included; `paper_cost` is the paper's K's
+/// on the paper's plant, the ratio of its leading coefficients (its gain rises past the crossover).
+fn check_cost(summary: &serde_json::Value, uncertainty: &UncertaintyBox) {
     let (num, den) = (floats(&summary["controller"]["num"]), floats(&summary["controller"]["den"]));
-    let want = high_frequency_gain(&num, &den);
+    let want = cost_of_feedback(&num, &den, uncertainty);
     let cost = summary["cost"].as_f64().unwrap();
-    assert!((cost / want - 1.0).abs() < 1e-3, "cost {cost}, the controller's high-frequency gain {want}");
+    assert!((cost / want - 1.0).abs() < 1e-3, "cost {cost}, the controller's peak above crossover {want}");
     let paper = 4.9778e-5 * 130.0 * 0.0623 / 0.1295;
     let paper_cost = summary["paper_cost"].as_f64().unwrap();
     assert!((paper_cost / paper - 1.0).abs() < 1e-3, "paper_cost {paper_cost}, want {paper}");
@@ -174,18 +175,23 @@ fn magnitude_at(c: &[f64], w: f64) -> f64 {
     re.hypot(im)
 }
 
-/// The high-frequency gain of the proper controller `num/den` (descending powers of s): the peak
-/// of `|K(jw)|` over 1e-5..1e5 rad/s (2000 points a decade) from the first frequency where it
-/// rises, and the ratio of the leading coefficients where the degrees are equal.
-fn high_frequency_gain(num: &[f64], den: &[f64]) -> f64 {
+/// The cost of feedback of the proper controller `num/den` (descending powers of s) on the
+/// nominal plant of `uncertainty`: the peak of `|K(jw)|` over 1e-5..1e5 rad/s (2000 points a
+/// decade) from the first frequency where `|G0 K| <= 1`, and the ratio of the leading
+/// coefficients where the degrees are equal.
+fn cost_of_feedback(num: &[f64], den: &[f64], uncertainty: &UncertaintyBox) -> f64 {
+    let g0 = uncertainty.nominal();
     let n = 20_001;
-    let mag: Vec<f64> = (0..n)
+    let (mag, loop_gain): (Vec<f64>, Vec<f64>) = (0..n)
         .map(|i| 10f64.powf(-5.0 + 10.0 * i as f64 / (n - 1) as f64))
-        .map(|w| magnitude_at(num, w) / magnitude_at(den, w))
-        .collect();
-    let turn = mag.windows(2).position(|m| m[1] > m[0]).unwrap_or(n - 1);
+        .map(|w| {
+            let k = magnitude_at(num, w) / magnitude_at(den, w);
+            (k, k * g0.freqresp(w).norm())
+        })
+        .unzip();
+    let crossover = loop_gain.iter().position(|&l| l <= 1.0).unwrap_or(n - 1);
     let limit = if num.len() == den.len() { (num[0] / den[0]).abs() } else { 0.0 };
-    mag[turn..].iter().copied().fold(limit, f64::max)
+    mag[crossover..].iter().copied().fold(limit, f64::max)
 }
 
 #[test]

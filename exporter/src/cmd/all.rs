@@ -84,7 +84,7 @@ fn build(prepared: &Prepared, given: Option<Design>, dir: &Path) -> Result<bool,
                     "      {}, cost {:.3e} V/N (the paper's K: {:.3e} V/N)",
                     super::design::origin(&outcome),
                     outcome.cost,
-                    models::qft::engine::cost(&Design::paper().controller, &outcome.design.specs)
+                    models::qft::engine::paper_cost(&outcome.design.specs)
                 );
                 let text = super::design::origin(&outcome);
                 (outcome.design, Some(crate::write::report::Origin { text, analysis: outcome.analysis }))

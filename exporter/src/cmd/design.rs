@@ -12,7 +12,6 @@ use clap::builder::PossibleValue;
 use models::lti::tf::Tf;
 use models::plant::UncertaintyBox;
 use models::qft::QftDesignError;
-use models::qft::design::Design;
 use models::qft::engine::{self, BUDGET, Choice, Options, Outcome, TIME_LIMIT};
 use models::qft::specs::{Specs, Weighted, WeightedSpec};
 use models::qft::structures::LIBRARY;
@@ -249,9 +248,9 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         }
     }
     s += &format!(
-        "  cost (high-frequency gain of K) {:.4e} V/N; the paper's K: {:.4e} V/N\n",
+        "  cost of feedback (peak |K| above the nominal crossover) {:.4e} V/N; the paper's K: {:.4e} V/N\n",
         o.cost,
-        paper_cost(&o.design)
+        engine::paper_cost(&o.design.specs)
     );
     s += &tf_text("  K", &o.design.controller);
     s += &roots_text(&o.design.controller);
@@ -341,7 +340,7 @@ pub fn summary_json(o: &Outcome) -> serde_json::Value {
         })).collect::<Vec<_>>(),
         "gain": o.gain,
         "cost": o.cost,
-        "paper_cost": paper_cost(&o.design),
+        "paper_cost": engine::paper_cost(&o.design.specs),
         "generations": o.generations,
         "evaluations": o.evaluations,
         "budget": o.budget,
@@ -366,11 +365,6 @@ pub fn failure_json(e: &QftDesignError) -> serde_json::Value {
     let mut error = serde_json::to_value(e).expect("a design error serialises");
     error["message"] = e.to_string().into();
     serde_json::json!({ "error": error })
-}
-
-/// The high-frequency gain of the paper's K (V/N), measured as the design's cost is.
-fn paper_cost(d: &Design) -> f64 {
-    engine::cost(&Design::paper().controller, &d.specs)
 }
 
 /// Each structure the engine tried, with its cheapest design's cost or its closest miss.

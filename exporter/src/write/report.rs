@@ -12,7 +12,7 @@ use models::lti::tf::{Tf, db, logspace};
 use models::plant::{Param, Plant, UncertaintyBox, grid};
 use models::qft::analysis::{Analysis, analyze, dense_grid};
 use models::qft::design::Design;
-use models::qft::engine::cost;
+use models::qft::engine::{cost, paper_cost};
 
 use super::html::{FIGURES_STYLE, escape, page};
 use super::output::{WriteError, write_atomic};
@@ -408,10 +408,10 @@ fn report_html(d: &ReportData, reproduction_json: &serde_json::Value) -> String 
 /// The design's cost of feedback beside the paper's K's.
 fn cost_html(d: &ReportData) -> String {
     format!(
-        "<p>Cost of feedback (the high-frequency gain of K, sensor noise to valve voltage): {:.4e} V/N; the paper's \
-         K: {:.4e} V/N.</p>\n",
-        cost(&d.design.controller, &d.design.specs),
-        cost(&Design::paper().controller, &d.design.specs)
+        "<p>Cost of feedback (the peak gain of K above the nominal loop's crossover, sensor noise to valve \
+         voltage): {:.4e} V/N; the paper's K: {:.4e} V/N.</p>\n",
+        cost(&d.design.controller, &d.uncertainty.nominal(), &d.design.specs),
+        paper_cost(&d.design.specs)
     )
 }
 

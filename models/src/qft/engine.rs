@@ -182,7 +182,7 @@ pub struct Outcome {
     pub values: Vec<f64>,
     /// The loop gain in front of the unit-gain shape.
     pub gain: f64,
-    /// The controller's high-frequency gain, V/N ([`crate::qft::structures::high_frequency_gain`]).
+    /// The controller's cost of feedback, V/N ([`crate::qft::structures::cost_of_feedback`]).
     pub cost: f64,
     /// Generations and score evaluations of the search, over every attempt and restart, and the
     /// work budget ([`Options::budget`]) they were counted against.
@@ -414,7 +414,7 @@ const PAPER_CROSSOVER: f64 = 17.1;
 /// bench prints each design's cost over it.
 pub fn reference_cost(nominal: &Plant, specs: &Specs) -> f64 {
     let paper = UncertaintyBox::paper().nominal().tf().freqresp(PAPER_CROSSOVER).norm();
-    cost(&Design::paper().controller, specs) * paper / nominal.tf().freqresp(PAPER_CROSSOVER).norm()
+    paper_cost(specs) * paper / nominal.tf().freqresp(PAPER_CROSSOVER).norm()
 }
 
 /// The seed of restart `restart` of structure `structure` (its place in the library): `seed`
@@ -874,11 +874,16 @@ pub fn search_range(specs: &Specs) -> (f64, f64) {
     (f[0], 10.0 * f[f.len() - 1])
 }
 
-/// The cost of the controller `k` designed for `specs`: its high-frequency gain
-/// ([`crate::qft::structures::high_frequency_gain`] over the search's frequency range), V/N for
-/// the force loop. The paper's K costs 3.113e-3 V/N.
-pub fn cost(k: &Tf, specs: &Specs) -> f64 {
-    crate::qft::structures::high_frequency_gain(k, search_range(specs))
+/// The cost of the controller `k` designed for `specs` on the nominal plant `nominal`: its cost
+/// of feedback ([`crate::qft::structures::cost_of_feedback`] over the search's frequency range),
+/// V/N for the force loop.
+pub fn cost(k: &Tf, nominal: &Plant, specs: &Specs) -> f64 {
+    crate::qft::structures::cost_of_feedback(k, &nominal.tf(), search_range(specs))
+}
+
+/// The cost of the paper's K on the paper's nominal plant, measured as a design's is: 3.113e-3 V/N.
+pub fn paper_cost(specs: &Specs) -> f64 {
+    cost(&Design::paper().controller, &UncertaintyBox::paper().nominal(), specs)
 }
 
 /// The bounds of reserve `reserve` at the design frequencies (tracking with `1 - reserve` of the

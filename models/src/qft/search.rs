@@ -7,8 +7,8 @@
 //! bound allows, at that phase, a union of gain intervals ([`Bound::allowed_at`]); shifted by
 //! `|G0 S|` they are the allowed `k` (dB), and their intersection over every bound is the set of
 //! admissible gains. Its least element whose nominal closed loop is stable is the design for
-//! that shape, and its cost is `k` times the shape's high-frequency gain (the peak of `|S|`
-//! from where it stops falling, plus its limit at infinity).
+//! that shape, and its cost is the peak of `k |S|` from the nominal loop's crossover on, its
+//! limit at infinity included ([`crate::qft::structures::cost_of_feedback`]).
 //!
 //! ## Nominal stability as one more set of gains
 //! The nominal closed loop changes stability only where the loop passes through `-1`: at a
@@ -51,7 +51,7 @@ use rayon::prelude::*;
 use crate::lti::tf::Tf;
 use crate::plant::Plant;
 use crate::qft::bounds::{Bound, BoundKind, Interval, intersect};
-use crate::qft::structures::{Structure, grid, peak_after_fall};
+use crate::qft::structures::{Structure, grid, peak_above_crossover};
 
 /// Distance (dB) charged for a set that allows no gain at all.
 const NOTHING_ALLOWED_DB: f64 = 60.0;
@@ -72,7 +72,7 @@ const DOWNWARD_MARGIN_DB: f64 = 6.0;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Score {
     /// Every bound met and the nominal closed loop stable at loop gain `gain` (the factor `k`
-    /// in front of the unit-gain shape); `cost` is the controller's high-frequency gain.
+    /// in front of the unit-gain shape); `cost` is the controller's cost of feedback.
     Met { gain: f64, cost: f64 },
     /// No admissible gain: the least worst violation over gains (dB), and the set where it is
     /// reached: a bound (index into [`Problem::bounds`]), or `None` for nominal stability.
@@ -216,7 +216,7 @@ impl<'a> Problem<'a> {
                 self.witnesses.iter().all(|(g, _)| g.feedback_is_stable(&k))
             });
         match met {
-            Some(gain) => Score::Met { gain, cost: gain * high_frequency_gain(&shape, &on_grid) },
+            Some(gain) => Score::Met { gain, cost: peak_above_crossover(&shape, gain, &on_grid, &self.witnesses[0].1) },
             None => {
                 sets.push(stabilizing);
                 match least_violation(&sets, true) {
@@ -292,13 +292,6 @@ fn stabilizing_for(g: &Tf, g_on_grid: &[Complex64], shape: &Tf, on_grid: &[Compl
         })
         .map(|(_, iv)| iv)
         .collect()
-}
-
-/// The high-frequency gain of the unit-gain `shape` from its values `on_grid` (at
-/// [`crate::qft::structures::GRID`] frequencies): as [`crate::qft::structures::high_frequency_gain`].
-fn high_frequency_gain(shape: &Tf, on_grid: &[Complex64]) -> f64 {
-    let mag: Vec<f64> = on_grid.iter().map(|k| k.norm_sqr().sqrt()).collect();
-    peak_after_fall(shape, &mag)
 }
 
 /// The distance (dB) from `x` to the union `set`.

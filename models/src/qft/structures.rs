@@ -6,8 +6,11 @@
 //! controller has integral action, and none has more zeros than poles, so every controller is
 //! proper. Adding a structure is adding one entry to [`LIBRARY`].
 //!
-//! The cost of a controller is its high-frequency gain ([`high_frequency_gain`]): what sensor
-//! noise sees on its way to the valve, the cost of feedback in QFT.
+//! The cost of a controller is its cost of feedback ([`cost_of_feedback`]): the largest gain
+//! from sensor noise to the valve where the loop no longer suppresses it, above the nominal
+//! crossover. For the paper's PDD2 that is its high-frequency gain.
+
+use num_complex::Complex64;
 
 use crate::lti::tf::{Tf, logspace};
 use crate::qft::factors::{Factor, Integrator, LeadLag, LowPass, Notch, RealPole, Variable, ZeroPair};
@@ -130,29 +133,36 @@ pub fn grid(frequencies: (f64, f64)) -> Vec<f64> {
     logspace(frequencies.0 / 1000.0, frequencies.1 * 10.0, GRID)
 }
 
-/// The high-frequency gain of a proper controller `k` (V/N for a force loop): the peak of
-/// `|K(jw)|` above the frequency where `|K|` stops falling, the limit at infinite frequency
-/// included.
-/// For a controller whose gain rises to a plateau (PDD2, the paper's) this is its gain at
-/// infinite frequency; for one that rolls off it is the peak before the roll-off. Searched on
-/// the [`grid`] of `frequencies`.
-pub fn high_frequency_gain(k: &Tf, frequencies: (f64, f64)) -> f64 {
+/// The cost of feedback of a proper controller `k` on the nominal plant `g0` (V/N for a force
+/// loop): the peak of `|K(jw)|` from the nominal loop's crossover (the first frequency where
+/// `|G0 K| <= 1`) on, the limit at infinite frequency included. Above the crossover `S` is
+/// about 1, so sensor noise reaches the valve through `K` itself; below it `|K S|` is about
+/// `1/|G0|`, whatever `K`. For a controller whose gain rises to a plateau (PDD2, the paper's)
+/// this is its gain at infinite frequency; for one that rolls off it is the peak before the
+/// roll-off, however far `|K|` falls after. Searched on the [`grid`] of `frequencies`.
+pub fn cost_of_feedback(k: &Tf, g0: &Tf, frequencies: (f64, f64)) -> f64 {
     let w = grid(frequencies);
-    let mag: Vec<f64> = w.iter().map(|&w| k.freqresp(w).norm()).collect();
-    peak_after_fall(k, &mag)
+    let on_grid = |t: &Tf| w.iter().map(|&w| t.freqresp(w)).collect::<Vec<_>>();
+    peak_above_crossover(k, 1.0, &on_grid(k), &on_grid(g0))
 }
 
-/// The peak of `mag` (`|K|` on ascending frequencies) from where it first stops falling (the
-/// end of the integrator's fall) on, and of `|K|` at infinite frequency.
-pub fn peak_after_fall(k: &Tf, mag: &[f64]) -> f64 {
-    let turn = mag.windows(2).position(|m| m[1] > m[0]).unwrap_or(mag.len().saturating_sub(1));
-    let limit = if k.num.degree() == k.den.degree() { (k.num.leading() / k.den.leading()).abs() } else { 0.0 };
-    mag[turn..].iter().copied().fold(limit, f64::max)
+/// [`cost_of_feedback`] of the controller `gain * shape`, from `shape` and `G0` on the [`grid`]
+/// (`shape_on_grid`, `g0_on_grid`); the last grid frequency if the loop never crosses over.
+pub fn peak_above_crossover(shape: &Tf, gain: f64, shape_on_grid: &[Complex64], g0_on_grid: &[Complex64]) -> f64 {
+    let crossover = shape_on_grid
+        .iter()
+        .zip(g0_on_grid)
+        .position(|(s, g)| gain * (s * g).norm() <= 1.0)
+        .unwrap_or(shape_on_grid.len().saturating_sub(1));
+    let limit =
+        if shape.num.degree() == shape.den.degree() { (shape.num.leading() / shape.den.leading()).abs() } else { 0.0 };
+    gain * shape_on_grid[crossover..].iter().map(|s| s.norm()).fold(limit, f64::max)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lti::poly::Poly;
     use crate::qft::design::Design;
 
     #[test]
@@ -198,26 +208,42 @@ mod tests {
     }
 
     #[test]
-    fn the_papers_high_frequency_gain_is_3_11e_3_v_per_n() {
-        // 4.9778e-5 * 130 * 0.0623 / 0.1295: the leading coefficients' ratio.
+    fn the_papers_cost_of_feedback_is_its_high_frequency_gain_3_11e_3_v_per_n() {
+        // 4.9778e-5 * 130 * 0.0623 / 0.1295: the leading coefficients' ratio; past the nominal
+        // loop's crossover (17 rad/s) the paper's |K| rises towards it.
         let k = Design::paper().controller;
+        let g0 = crate::plant::UncertaintyBox::paper().nominal().tf();
         let want = 4.9778e-5 * 130.0 * 0.0623 / 0.1295;
-        assert!((high_frequency_gain(&k, (0.01, 1e3)) / want - 1.0).abs() < 1e-12);
+        assert!((cost_of_feedback(&k, &g0, (0.01, 1e3)) / want - 1.0).abs() < 1e-12);
         assert!((want - 3.113e-3).abs() < 1e-6);
     }
 
     #[test]
     fn a_rolled_off_controller_costs_its_peak_not_zero() {
         // 100/s (s^2/100 + 2 s/10 + 1) / (s^2/1e6 + 1.4 s/1000 + 1): |K| falls to its least near
-        // 10 rad/s, rises as w up to the roll-off near 1000 rad/s, then falls as 1/w.
+        // 10 rad/s, rises as w up to the roll-off near 1000 rad/s, then falls as 1/w. With
+        // |G0| = 0.01 the loop crosses over near 1 rad/s, below all of that.
         let k = Tf::gain(100.0)
             .series(&Integrator.tf(&[]))
             .series(&ZeroPair.tf(&[10.0, 1.0]))
             .series(&LowPass.tf(&[1000.0, 0.7]));
         let fine = logspace(10.0, 1e5, 100_000).into_iter().map(|w| k.freqresp(w).norm()).fold(0.0, f64::max);
-        let peak = high_frequency_gain(&k, (0.01, 1e4));
+        let peak = cost_of_feedback(&k, &Tf::gain(0.01), (0.01, 1e4));
         assert!((peak / fine - 1.0).abs() < 1e-3 && peak > 500.0, "{peak} {fine}");
         let s = Structure::by_name("pdd2-lead-lag-low-pass").unwrap();
         assert_eq!(s.dimension(), 2 + 1 + 2 + 2);
+    }
+
+    #[test]
+    fn a_controller_whose_gain_only_falls_costs_its_gain_at_the_crossover() {
+        // (s + 1)/s / (s^2/1e4 + 1.4 s/100 + 1): |K| falls as 1/w, levels off at 1 from 1 rad/s
+        // and rolls off from 100 rad/s, never rising. With |G0| = 0.5 the loop crosses over where
+        // |K| = 2 (0.58 rad/s): what sensor noise sees from there on. (Taken where |K| first rises,
+        // the cost was |K| at the top of the grid, 1e-6: a roll-off hid the plateau.)
+        let k =
+            Tf { num: Poly::new(vec![1.0, 1.0]), den: Poly::new(vec![1.0, 0.0]) }.series(&LowPass.tf(&[100.0, 0.7]));
+        let cost = cost_of_feedback(&k, &Tf::gain(0.5), (0.01, 1e4));
+        // The first grid point with |G0 K| <= 1, a grid step (3.3 %) past |K| = 2 at most.
+        assert!(cost <= 2.0 && cost > 2.0 / 1.04, "{cost}");
     }
 }
