@@ -153,7 +153,15 @@ impl Interval {
 
 /// The intersection of two sorted lists of disjoint intervals.
 pub fn intersect(a: &[Interval], b: &[Interval]) -> Vec<Interval> {
-    let (mut i, mut j, mut out) = (0, 0, Vec::new());
+    let mut out = Vec::new();
+    intersect_into(a, b, &mut out);
+    out
+}
+
+/// [`intersect`] appended to `out`: for a caller that reuses one buffer (the search scores
+/// hundreds of bounds per shape, and an allocation each cost a tenth of its time).
+pub fn intersect_into(a: &[Interval], b: &[Interval], out: &mut Vec<Interval>) {
+    let (mut i, mut j) = (0, 0);
     while i < a.len() && j < b.len() {
         let lo = a[i].lo.max(b[j].lo);
         let hi = a[i].hi.min(b[j].hi);
@@ -162,7 +170,6 @@ pub fn intersect(a: &[Interval], b: &[Interval]) -> Vec<Interval> {
         }
         if a[i].hi < b[j].hi { i += 1 } else { j += 1 }
     }
-    out
 }
 
 /// Whether some loop value meets every one of `bounds` together at some phase of their grid: the
@@ -261,13 +268,21 @@ impl Bound {
     /// The allowed gains at any phase: the intersection of the two grid phases either side of it
     /// (the phase is taken modulo 360).
     pub fn allowed_at(&self, phase: f64) -> Vec<Interval> {
+        let mut out = Vec::new();
+        self.allowed_at_into(phase, &mut out);
+        out
+    }
+
+    /// [`Bound::allowed_at`] appended to `out`.
+    pub fn allowed_at_into(&self, phase: f64, out: &mut Vec<Interval>) {
         let n = self.phases.len();
         let x = (-phase).rem_euclid(360.0) / self.phase_step();
         let k = (x.floor() as usize) % n;
         if x == x.floor() {
-            return self.allowed[k].clone();
+            out.extend_from_slice(&self.allowed[k]);
+        } else {
+            intersect_into(&self.allowed[k], &self.allowed[(k + 1) % n], out);
         }
-        intersect(&self.allowed[k], &self.allowed[(k + 1) % n])
     }
 
     /// True when every phase has some allowed gain.

@@ -50,7 +50,7 @@ use rayon::prelude::*;
 
 use crate::lti::tf::Tf;
 use crate::plant::Plant;
-use crate::qft::bounds::{Bound, BoundKind, Interval, intersect};
+use crate::qft::bounds::{Bound, BoundKind, Interval, intersect, intersect_into};
 use crate::qft::structures::{Structure, grid, peak_above_crossover};
 
 /// Distance (dB) charged for a set that allows no gain at all.
@@ -171,21 +171,15 @@ impl<'a> Problem<'a> {
                 (10.0 * l.norm_sqr().log10(), l.arg().to_degrees())
             })
             .collect();
-        let mut sets: Vec<Vec<Interval>> = self
-            .bounds
-            .iter()
-            .zip(&self.bound_at)
-            .map(|(b, &i)| {
-                let (gain, phase) = loops[i];
-                let mut allowed = b.allowed_at(phase);
-                allowed.iter_mut().for_each(|iv| (iv.lo, iv.hi) = (iv.lo - gain, iv.hi - gain));
-                allowed
-            })
-            .collect();
-        let admissible = sets.iter().try_fold(vec![Interval::ALL], |set, a| {
-            let next = intersect(&set, a);
-            (!next.is_empty()).then_some(next)
-        });
+        let mut sets = Sets::with_capacity(self.bounds.len() + 1);
+        for (b, &i) in self.bounds.iter().zip(&self.bound_at) {
+            let (gain, phase) = loops[i];
+            let start = sets.intervals.len();
+            b.allowed_at_into(phase, &mut sets.intervals);
+            sets.intervals[start..].iter_mut().for_each(|iv| (iv.lo, iv.hi) = (iv.lo - gain, iv.hi - gain));
+            sets.close();
+        }
+        let admissible = sets.common();
         let on_grid: Vec<Complex64> = self.grid.iter().map(|&w| shape.freqresp(w)).collect();
         let stabilizing = self.stabilizing(&shape, &on_grid);
         // Without a gain meeting every bound the violation is still measured against the
@@ -201,7 +195,7 @@ impl<'a> Problem<'a> {
                     met => met,
                 };
             }
-            sets.push(stabilizing);
+            sets.push(&stabilizing);
             return least_violation(&sets, true);
         };
         // The least gain of each candidate interval, its stability tested by the Routh array (a phase
@@ -218,7 +212,7 @@ impl<'a> Problem<'a> {
         match met {
             Some(gain) => Score::Met { gain, cost: peak_above_crossover(&shape, gain, &on_grid, &self.witnesses[0].1) },
             None => {
-                sets.push(stabilizing);
+                sets.push(&stabilizing);
                 match least_violation(&sets, true) {
                     // Every set meets, but no candidate is stable (a crossover the scan missed):
                     // charged as a clear violation, so that the search does not settle there.
@@ -294,6 +288,52 @@ fn stabilizing_for(g: &Tf, g_on_grid: &[Complex64], shape: &Tf, on_grid: &[Compl
         .collect()
 }
 
+/// The allowed gains (dB, relative to the shape's loop) of each set one score weighs, in one
+/// buffer so that a score allocates once: set `i` is `intervals[ends[i - 1]..ends[i]]`.
+struct Sets {
+    intervals: Vec<Interval>,
+    ends: Vec<usize>,
+}
+
+impl Sets {
+    fn with_capacity(sets: usize) -> Sets {
+        Sets { intervals: Vec::with_capacity(2 * sets), ends: Vec::with_capacity(sets) }
+    }
+
+    fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    fn get(&self, i: usize) -> &[Interval] {
+        let start = if i == 0 { 0 } else { self.ends[i - 1] };
+        &self.intervals[start..self.ends[i]]
+    }
+
+    /// Ends the set whose intervals were appended to `intervals` since the last one ended.
+    fn close(&mut self) {
+        self.ends.push(self.intervals.len());
+    }
+
+    fn push(&mut self, set: &[Interval]) {
+        self.intervals.extend_from_slice(set);
+        self.close();
+    }
+
+    /// The gains every set allows, or `None` as soon as the sets so far leave none.
+    fn common(&self) -> Option<Vec<Interval>> {
+        let (mut set, mut next) = (vec![Interval::ALL], Vec::new());
+        for i in 0..self.len() {
+            next.clear();
+            intersect_into(&set, self.get(i), &mut next);
+            if next.is_empty() {
+                return None;
+            }
+            std::mem::swap(&mut set, &mut next);
+        }
+        Some(set)
+    }
+}
+
 /// The distance (dB) from `x` to the union `set`.
 fn distance(x: f64, set: &[Interval]) -> f64 {
     if set.is_empty() {
@@ -304,19 +344,20 @@ fn distance(x: f64, set: &[Interval]) -> f64 {
 
 /// The least, over the finite ends of every set, of the worst distance to a set; with
 /// `stabilizing`, the last set is the stabilizing gains.
-fn least_violation(sets: &[Vec<Interval>], stabilizing: bool) -> Score {
+fn least_violation(sets: &Sets, stabilizing: bool) -> Score {
     // Where a set allows nothing, the violation is its own until some gain does worse.
-    let (mut least, mut at) = (NOTHING_ALLOWED_DB, sets.iter().position(Vec::is_empty).unwrap_or(sets.len() - 1));
+    let empty = (0..sets.len()).position(|i| sets.get(i).is_empty());
+    let (mut least, mut at) = (NOTHING_ALLOWED_DB, empty.unwrap_or(sets.len() - 1));
     // The sets in the order they are checked: the one that last ended a check first, as it is
     // likely to end the next one too.
     let mut order: Vec<usize> = (0..sets.len()).collect();
-    for x in sets.iter().flatten().flat_map(|iv| [iv.lo, iv.hi]).filter(|x| x.is_finite()) {
+    for x in sets.intervals.iter().flat_map(|iv| [iv.lo, iv.hi]).filter(|x| x.is_finite()) {
         // The worst distance at x (the first such set on ties), abandoned as soon as it reaches
         // the least found so far.
         let mut worst = (0.0, 0);
         for k in 0..order.len() {
             let i = order[k];
-            let d = distance(x, &sets[i]);
+            let d = distance(x, sets.get(i));
             if d >= least {
                 order.swap(0, k);
                 worst.0 = d;
