@@ -269,14 +269,15 @@ impl Bound {
     /// (the phase is taken modulo 360).
     pub fn allowed_at(&self, phase: f64) -> Vec<Interval> {
         let mut out = Vec::new();
-        self.allowed_at_into(phase, &mut out);
+        self.allowed_below_zero_into(below_zero(phase), &mut out);
         out
     }
 
-    /// [`Bound::allowed_at`] appended to `out`.
-    pub fn allowed_at_into(&self, phase: f64, out: &mut Vec<Interval>) {
+    /// [`Bound::allowed_at`] appended to `out`, at the phase `below_zero(phase)` degrees below 0
+    /// (what a caller that looks up many bounds at one phase computes once).
+    pub fn allowed_below_zero_into(&self, below_zero: f64, out: &mut Vec<Interval>) {
         let n = self.phases.len();
-        let x = (-phase).rem_euclid(360.0) / self.phase_step();
+        let x = below_zero / self.phase_step();
         let k = (x.floor() as usize) % n;
         if x == x.floor() {
             out.extend_from_slice(&self.allowed[k]);
@@ -300,6 +301,11 @@ impl Bound {
     pub fn branches(&self) -> usize {
         self.allowed.iter().map(Vec::len).max().unwrap_or(0)
     }
+}
+
+/// How far `phase` (degrees) lies below 0 on the bounds' phase grid, in [0, 360).
+pub fn below_zero(phase: f64) -> f64 {
+    (-phase).rem_euclid(360.0)
 }
 
 /// The gains (dB) where `a r^2 + b r + c < 0` for `r > 0`.

@@ -50,7 +50,7 @@ use rayon::prelude::*;
 
 use crate::lti::tf::Tf;
 use crate::plant::Plant;
-use crate::qft::bounds::{Bound, BoundKind, Interval, intersect, intersect_into};
+use crate::qft::bounds::{Bound, BoundKind, Interval, below_zero, intersect, intersect_into};
 use crate::qft::structures::{Structure, grid, peak_above_crossover};
 
 /// Distance (dB) charged for a set that allows no gain at all.
@@ -161,21 +161,21 @@ impl<'a> Problem<'a> {
     /// The score of the shape at the unit point `u`.
     pub fn score(&self, u: &[f64]) -> Score {
         let shape = self.shape(u);
-        // The nominal loop's (gain dB, phase degrees) at each frequency of the bounds.
+        // The nominal loop's (gain dB, phase degrees below 0) at each frequency of the bounds.
         let loops: Vec<(f64, f64)> = self
             .frequencies_of_bounds
             .iter()
             .zip(&self.g0_at_bounds)
             .map(|(&w, g)| {
                 let l = g * shape.freqresp(w);
-                (10.0 * l.norm_sqr().log10(), l.arg().to_degrees())
+                (10.0 * l.norm_sqr().log10(), below_zero(l.arg().to_degrees()))
             })
             .collect();
         let mut sets = Sets::with_capacity(self.bounds.len() + 1);
         for (b, &i) in self.bounds.iter().zip(&self.bound_at) {
             let (gain, phase) = loops[i];
             let start = sets.intervals.len();
-            b.allowed_at_into(phase, &mut sets.intervals);
+            b.allowed_below_zero_into(phase, &mut sets.intervals);
             sets.intervals[start..].iter_mut().for_each(|iv| (iv.lo, iv.hi) = (iv.lo - gain, iv.hi - gain));
             sets.close();
         }

@@ -135,14 +135,23 @@ pub fn convex_hull(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 
 /// The points not strictly inside the octagon of the extreme points.
 fn akl_toussaint(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let keys: [Coordinate; 4] = [|p| p.0, |p| p.1, |p| p.0 + p.1, |p| p.0 - p.1];
-    let mut octagon = Vec::with_capacity(8);
-    for key in keys {
-        let by = |a: &&(f64, f64), b: &&(f64, f64)| key(a).total_cmp(&key(b));
-        if let (Some(lo), Some(hi)) = (points.iter().min_by(by), points.iter().max_by(by)) {
-            octagon.extend([*lo, *hi]);
+    let keys = |p: &Point| [p.0, p.1, p.0 + p.1, p.0 - p.1];
+    // One pass for the four keys' least (the first on ties) and greatest (the last on ties).
+    let Some(&first) = points.first() else { return Vec::new() };
+    let at_first = keys(&first);
+    let mut least: [(f64, Point); 4] = std::array::from_fn(|j| (at_first[j], first));
+    let mut greatest = least;
+    for p in &points[1..] {
+        for (j, k) in keys(p).into_iter().enumerate() {
+            if k.total_cmp(&least[j].0).is_lt() {
+                least[j] = (k, *p);
+            }
+            if k.total_cmp(&greatest[j].0).is_ge() {
+                greatest[j] = (k, *p);
+            }
         }
     }
+    let mut octagon: Vec<Point> = least.iter().zip(&greatest).flat_map(|(lo, hi)| [lo.1, hi.1]).collect();
     // Order the octagon's vertices by angle about their centroid (counter-clockwise).
     let n = octagon.len().max(1) as f64;
     let c = octagon.iter().fold((0.0, 0.0), |acc, p| (acc.0 + p.0 / n, acc.1 + p.1 / n));
