@@ -351,19 +351,31 @@ fn tracking_allowed(
     tol_db: f64,
 ) -> Vec<Interval> {
     let limit = 10f64.powf(allowed_db / 10.0);
-    // max |T|^2 / min |T|^2 <= limit; stops as soon as the ratio is exceeded.
+    // max |T|^2 / min |T|^2 <= limit; stops as soon as the ratio is exceeded. The extremes only
+    // widen as plants are added, so any order gives the same answer; the two plants that ended
+    // the last check go first, as they are likely to end this one too.
+    let last_extremes = std::cell::Cell::new((0, 0));
     let met = |gain: f64| {
         if critical.is_some_and(|c| c.contains(gain)) {
             return false;
         }
         let r = 10f64.powf(gain / 20.0);
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-        for i in 0..rp.len() {
+        let t2 = |i: usize| {
             let x = r * rp[i];
-            let t2 = x * x / (1.0 + 2.0 * x * cos[i] + x * x);
-            lo = lo.min(t2);
-            hi = hi.max(t2);
+            x * x / (1.0 + 2.0 * x * cos[i] + x * x)
+        };
+        let (a, b) = last_extremes.get();
+        let ((mut lo, mut low), (mut hi, mut high)) = ((f64::INFINITY, a), (0.0, b));
+        for i in [a, b].into_iter().chain(0..rp.len()) {
+            let t2 = t2(i);
+            if t2 < lo {
+                (lo, low) = (t2, i);
+            }
+            if t2 > hi {
+                (hi, high) = (t2, i);
+            }
             if hi > limit * lo {
+                last_extremes.set((low, high));
                 return false;
             }
         }
