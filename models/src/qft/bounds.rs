@@ -366,7 +366,9 @@ fn tracking_allowed(
         };
         let (a, b) = last_extremes.get();
         let ((mut lo, mut low), (mut hi, mut high)) = ((f64::INFINITY, a), (0.0, b));
-        for i in [a, b].into_iter().chain(0..rp.len()) {
+        // (Before any check ended there are no such plants: (0, 0) stands for them, and an
+        // empty template has no plant 0.)
+        for i in [a, b].into_iter().filter(|&i| i < rp.len()).chain(0..rp.len()) {
             let t2 = t2(i);
             if t2 < lo {
                 (lo, low) = (t2, i);
