@@ -277,12 +277,9 @@ impl Bound {
     /// (what a caller that looks up many bounds at one phase computes once).
     pub fn allowed_below_zero_into(&self, below_zero: f64, out: &mut Vec<Interval>) {
         let n = self.phases.len();
-        let x = below_zero / self.phase_step();
-        let k = (x.floor() as usize) % n;
-        if x == x.floor() {
-            out.extend_from_slice(&self.allowed[k]);
-        } else {
-            intersect_into(&self.allowed[k], &self.allowed[(k + 1) % n], out);
+        match grid_place(below_zero, self.phase_step(), n) {
+            (k, true) => out.extend_from_slice(&self.allowed[k]),
+            (k, false) => intersect_into(&self.allowed[k], &self.allowed[(k + 1) % n], out),
         }
     }
 
@@ -300,6 +297,50 @@ impl Bound {
     /// The largest number of separate allowed branches at one phase.
     pub fn branches(&self) -> usize {
         self.allowed.iter().map(Vec::len).max().unwrap_or(0)
+    }
+}
+
+/// Where `below_zero` degrees below 0 falls on a grid of `n` phases `step` apart: the grid phase
+/// at or above it, and whether it is that grid phase itself.
+fn grid_place(below_zero: f64, step: f64, n: usize) -> (usize, bool) {
+    let x = below_zero / step;
+    ((x.floor() as usize) % n, x == x.floor())
+}
+
+/// A bound's allowed gains at any phase, computed once for every place a phase can fall: at each
+/// grid phase, and between each two neighbours (their intersection), as
+/// [`Bound::allowed_below_zero_into`] gives them. The search looks up every bound at each shape
+/// it scores, tens of thousands of times; this makes a lookup a slice.
+#[derive(Debug, Clone)]
+pub struct Lookup {
+    step: f64,
+    /// Place `2k` is grid phase `k`, place `2k + 1` between `k` and `k + 1`; place `i` holds
+    /// `intervals[ends[i - 1]..ends[i]]`.
+    intervals: Vec<Interval>,
+    ends: Vec<usize>,
+}
+
+impl Lookup {
+    pub fn new(b: &Bound) -> Lookup {
+        let n = b.phases.len();
+        let (mut intervals, mut ends) = (Vec::new(), Vec::with_capacity(2 * n));
+        for k in 0..n {
+            intervals.extend_from_slice(&b.allowed[k]);
+            ends.push(intervals.len());
+            intersect_into(&b.allowed[k], &b.allowed[(k + 1) % n], &mut intervals);
+            ends.push(intervals.len());
+        }
+        Lookup { step: b.phase_step(), intervals, ends }
+    }
+
+    /// What [`Bound::allowed_below_zero_into`] appends, at `below_zero` degrees below 0.
+    pub fn below_zero(&self, below_zero: f64) -> &[Interval] {
+        let place = match grid_place(below_zero, self.step, self.ends.len() / 2) {
+            (k, true) => 2 * k,
+            (k, false) => 2 * k + 1,
+        };
+        let start = if place == 0 { 0 } else { self.ends[place - 1] };
+        &self.intervals[start..self.ends[place]]
     }
 }
 
@@ -588,6 +629,24 @@ mod tests {
         assert!(!b.is_open() && b.branches() >= 2, "branches {}", b.branches());
         // Far from -180 degrees every gain is allowed.
         assert_eq!(b.allowed_at(-10.0), vec![Interval::ALL]);
+    }
+
+    #[test]
+    fn a_lookup_gives_what_the_bound_gives_at_and_between_its_grid_phases() {
+        // A stability bound of two branches near -180 degrees and a tracking bound, on a 2-degree
+        // grid: grid phases, phases between them, and phases wrapped from below -360 and above 0.
+        let s = crate::qft::specs::Specs::paper();
+        for (b, w) in [
+            (Bound::new(PointSpec::Stability { m: 1.4 }, &paper_template(70.0), 2.0, 0.1), 70.0),
+            (Bound::new(PointSpec::Tracking { allowed_db: s.allowed_db()[5] }, &paper_template(5.0), 2.0, 0.1), 5.0),
+        ] {
+            let lookup = Lookup::new(&b);
+            for k in 0..2000 {
+                let phase = -400.0 + 0.23 * k as f64;
+                assert_eq!(lookup.below_zero(below_zero(phase)), &b.allowed_at(phase)[..], "{w} rad/s, {phase} deg");
+            }
+            assert!(b.phases.iter().all(|&p| lookup.below_zero(below_zero(p)) == &b.allowed_at(p)[..]));
+        }
     }
 
     #[test]

@@ -50,7 +50,7 @@ use rayon::prelude::*;
 
 use crate::lti::tf::Tf;
 use crate::plant::Plant;
-use crate::qft::bounds::{Bound, BoundKind, Interval, below_zero, intersect, intersect_into};
+use crate::qft::bounds::{Bound, BoundKind, Interval, Lookup, below_zero, intersect, intersect_into};
 use crate::qft::structures::{Structure, grid, peak_above_crossover};
 
 /// Distance (dB) charged for a set that allows no gain at all.
@@ -110,6 +110,8 @@ pub struct Problem<'a> {
     g0_at_bounds: Vec<Complex64>,
     /// Each bound's place in `frequencies_of_bounds`.
     bound_at: Vec<usize>,
+    /// Each bound's allowed gains by phase.
+    lookups: Vec<Lookup>,
     /// The scan frequencies ([`crate::qft::structures::grid`]).
     grid: Vec<f64>,
     /// The plants whose nominal closed loop must be stable (the nominal first), with `G(jw)` on
@@ -139,6 +141,7 @@ impl<'a> Problem<'a> {
             frequencies_of_bounds,
             g0_at_bounds,
             bound_at,
+            lookups: bounds.iter().map(Lookup::new).collect(),
             grid,
             witnesses: Vec::new(),
         }
@@ -172,11 +175,10 @@ impl<'a> Problem<'a> {
             })
             .collect();
         let mut sets = Sets::with_capacity(self.bounds.len() + 1);
-        for (b, &i) in self.bounds.iter().zip(&self.bound_at) {
+        for (lookup, &i) in self.lookups.iter().zip(&self.bound_at) {
             let (gain, phase) = loops[i];
-            let start = sets.intervals.len();
-            b.allowed_below_zero_into(phase, &mut sets.intervals);
-            sets.intervals[start..].iter_mut().for_each(|iv| (iv.lo, iv.hi) = (iv.lo - gain, iv.hi - gain));
+            sets.intervals
+                .extend(lookup.below_zero(phase).iter().map(|iv| Interval { lo: iv.lo - gain, hi: iv.hi - gain }));
             sets.close();
         }
         let admissible = sets.common();
