@@ -68,6 +68,7 @@ def design_one(entry, folder, args):
         row["outcome"] = {"kind": "crash", "message": p.stderr.strip()[-300:]}
         return row
     if p.returncode == 0:
+        row["feedback"] = answer["feedback_up_to"]
         row["structure"], row["cost"] = answer["structure"], answer["cost"]
         row["reference"] = answer["reference_cost"]
         row["evaluations"] = answer["evaluations"]
@@ -75,6 +76,7 @@ def design_one(entry, folder, args):
         row["tried"] = ", ".join(f"{t['structure']} {t['cost']:.3e}" for t in answer["tried"] if t["cost"])
     else:
         row["outcome"] = answer["error"]
+        row["feedback"] = answer["error"].get("feedback_up_to")
     return row
 
 
@@ -108,26 +110,38 @@ def main():
     folder.mkdir(parents=True, exist_ok=True)
     print(f"qft design on {what}, each design re-checked by numpy on 3^10 plants x 2000 frequencies")
     extra = (" structures with a design and their cost |", "---|") if args.benchmark else ("", "")
-    print("| box | size | spread | structure | cost V/N | cost / reference | evaluations | time s | numpy |" + extra[0])
-    print("|---|---|---|---|---|---|---|---|---|" + extra[1])
+    print("| box | size | spread | feedback to rad/s | structure | cost V/N | cost / reference | evaluations | time s "
+          "| numpy |" + extra[0])
+    print("|---|---|---|---|---|---|---|---|---|---|" + extra[1])
     rows = []
     with ThreadPoolExecutor(args.jobs) as pool:
         for row in pool.map(lambda e: design_one(e, folder, args), entries):
             rows.append(row)
             name = row["name"]
+            box = f"| {name} | {row['size']:.2f} | {row['spread']:.2f} | {feedback_text(row.get('feedback'))} |"
             if "cost" in row:
                 verdict = "verified" if row["numpy"] is None else f"FAILS: {row['numpy']}"
                 print(
-                    f"| {name} | {row['size']:.2f} | {row['spread']:.2f} | {row['structure']} | {row['cost']:.3e} "
+                    f"{box} {row['structure']} | {row['cost']:.3e} "
                     f"| {row['cost'] / row['reference']:.3g} | {row['evaluations']} | {row['wall']:.1f} | {verdict} |"
                     + (f" {row['tried']} |" if args.benchmark else ""),
                     flush=True,
                 )
             else:
                 kind = row["outcome"].get("kind")
-                print(f"| {name} | {row['size']:.2f} | {row['spread']:.2f} | {kind} | | | | {row['wall']:.1f} | |", flush=True)
+                print(f"{box} {kind} | | | | {row['wall']:.1f} | |", flush=True)
     summarize(rows)
     print(f"plant files and designs in {folder}")
+
+
+def feedback_text(w):
+    """Up to where the tracking spec asks for feedback (`feedback_up_to`), rad/s."""
+    return "" if w is None else f"{w:.1f}"
+
+
+# Bands of `feedback_up_to` (rad/s) the summary counts the boxes of: how hard a box is before any
+# search (the paper's actuator: 18.9).
+FEEDBACK_BANDS = [(0.0, 20.0), (20.0, 40.0), (40.0, float("inf"))]
 
 
 def summarize(rows):
@@ -144,6 +158,10 @@ def summarize(rows):
         print(f"cost / paper-scaled reference: median {ratios[len(ratios) // 2]:.2f}, "
               f"90th percentile {ratios[int(0.9 * (len(ratios) - 1))]:.2f}, worst {ratios[-1]:.2f}")
     print(f"time per box s: median {walls[len(walls) // 2]:.1f}, worst {walls[-1]:.1f}")
+    for lo, hi in FEEDBACK_BANDS:
+        band = [r for r in rows if lo <= (r.get("feedback") or 0.0) < hi]
+        done = [r for r in band if "cost" in r and r["numpy"] is None]
+        print(f"feedback asked up to {lo:g} - {hi:g} rad/s: {len(done)} of {len(band)} designed and verified")
     for r in rows:
         if "cost" not in r or r["numpy"] is not None:
             what = r.get("outcome", {}).get("message") or f"numpy: {r['numpy']}"

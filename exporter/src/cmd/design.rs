@@ -268,13 +268,21 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         o.witnesses.len()
     );
     s += &format!(
-        "search: {} generations, {} of {} shapes scored; cost {:.2}x the paper-scaled reference {:.4e} V/N\n\n",
+        "search: {} generations, {} of {} shapes scored; cost {:.2}x the paper-scaled reference {:.4e} V/N\n",
         o.generations,
         o.evaluations,
         o.budget,
         o.cost / o.reference_cost,
         o.reference_cost
     );
+    if let Some(w) = o.feedback_up_to {
+        s += &format!(
+            "the plant set's own spread exceeds the tracking tolerance up to {w:.1} rad/s: the loop keeps gain up to there \
+             ({:.1} rad/s for the paper's actuator)\n",
+            engine::PAPER_FEEDBACK_UP_TO
+        );
+    }
+    s += "\n";
     s += "  w rad/s |  spread  allowed     margin | |FT|max    |Bu|     margin | |FT|min    |Bl|     margin\n";
     s += "----------+-----------------------------+----------------------------+---------------------------\n";
     for i in 0..a.frequencies.len() {
@@ -345,6 +353,7 @@ pub fn summary_json(o: &Outcome) -> serde_json::Value {
         "evaluations": o.evaluations,
         "budget": o.budget,
         "reference_cost": o.reference_cost,
+        "feedback_up_to": o.feedback_up_to,
         "witnesses": o.witnesses.len(),
         "controller": o.design.controller.to_data(),
         "prefilter": o.design.prefilter.to_data(),

@@ -191,6 +191,8 @@ pub struct Outcome {
     pub budget: usize,
     /// The cost the plant's gain suggests ([`reference_cost`]), V/N.
     pub reference_cost: f64,
+    /// Up to where the tracking spec asks for feedback ([`feedback_up_to`]), rad/s.
+    pub feedback_up_to: Option<f64>,
     /// Frequencies the correction added, with the kind of bound added there.
     pub corrections: Vec<(f64, BoundKind)>,
     /// Plants of the grid the correction made stability witnesses (unstable plants the bounds
@@ -368,7 +370,7 @@ pub fn design(uncertainty: &UncertaintyBox, specs: &Specs, o: &Options) -> Resul
 
 /// What fails the search when no structure gives a design: the closest candidate, and what
 /// stopped it.
-fn not_found(tried: &[Tried], work: &Work, seconds: f64) -> QftDesignError {
+fn not_found(tried: &[Tried], work: &Work, seconds: f64, feedback_up_to: Option<f64>) -> QftDesignError {
     let closest = tried
         .iter()
         .filter_map(|t| t.closest.as_ref())
@@ -384,6 +386,7 @@ fn not_found(tried: &[Tried], work: &Work, seconds: f64) -> QftDesignError {
         evaluations: work.used,
         budget: work.limit,
         stopped: work.stopped(),
+        feedback_up_to,
     }
 }
 
@@ -666,6 +669,7 @@ impl<'a> Run<'a> {
         best.evaluations = self.work.used;
         best.budget = self.work.limit;
         best.reference_cost = reference;
+        best.feedback_up_to = self.setup.feedback_up_to(self.specs);
         best.timings = self.time;
         Ok(best)
     }
@@ -674,7 +678,8 @@ impl<'a> Run<'a> {
         if let Some(e) = self.prefilter_error {
             return e;
         }
-        not_found(&self.tried, &self.work, self.start.elapsed().as_secs_f64())
+        let feedback_up_to = self.setup.feedback_up_to(self.specs);
+        not_found(&self.tried, &self.work, self.start.elapsed().as_secs_f64(), feedback_up_to)
     }
 
     /// Search `restart` of `structure` (0 is the first), with the reserves of [`RESERVE_STEPS`]
@@ -865,6 +870,31 @@ impl Setup {
         let (design_templates, guard_templates) = (at(freqs)?, at(&guards)?);
         Ok(Setup { plants, nominal, dense, design_templates, guard_templates })
     }
+
+    /// [`feedback_up_to`] over the design and guard templates.
+    fn feedback_up_to(&self, specs: &Specs) -> Option<f64> {
+        feedback_up_to(self.design_templates.iter().chain(&self.guard_templates), specs)
+    }
+}
+
+/// [`feedback_up_to`] for the paper's actuator and specs, rad/s.
+pub const PAPER_FEEDBACK_UP_TO: f64 = 18.937;
+
+/// The frequency up to which the tracking spec asks for feedback: the highest design or guard
+/// frequency, up to the highest design frequency, where the plant set's own gain spread exceeds
+/// the allowed tracking spread. A loop of vanishing gain has `|T| = |L|`, whose spread is the
+/// plant's, so below that frequency the loop must keep gain. It tells how hard a box is before
+/// any search: [`PAPER_FEEDBACK_UP_TO`] for the paper's actuator (whose loop crosses over at 17.1 rad/s),
+/// 27.9 for `worn-valve`; of the zoo, the boxes the engine designs ask for at most 34 rad/s and
+/// 12 of the 13 it does not, 45 to 100 (README). `None` where the plant's spread is within the
+/// tolerance at every frequency.
+pub fn feedback_up_to<'t>(templates: impl IntoIterator<Item = &'t Template>, specs: &Specs) -> Option<f64> {
+    let top = specs.frequencies[specs.frequencies.len() - 1];
+    templates
+        .into_iter()
+        .filter(|t| t.w <= top && t.extents().1.1 - t.extents().1.0 > allowed_at(specs, t.w))
+        .map(|t| t.w)
+        .max_by(f64::total_cmp)
 }
 
 /// The frequency range of the search variables: from the lowest design frequency to ten times
@@ -1067,6 +1097,7 @@ fn design_with_reserve(
         evaluations: 0,
         budget: 0,
         reference_cost: 0.0,
+        feedback_up_to: None,
         corrections,
         witnesses: witnesses.iter().map(|&i| plants[i]).collect(),
         prefilter_order: fit.order,
@@ -1195,6 +1226,27 @@ mod tests {
     }
 
     #[test]
+    fn the_tracking_spec_asks_for_feedback_up_to_where_the_plant_spread_fits_its_tolerance() {
+        // The numpy reference on the same grid and frequencies (tests/python/numpy_analysis.py:
+        // the gain spread of the 3^10 plants against |Bu| - |Bl|) puts the last excess at the
+        // guard frequency 18.937 rad/s (0.157 dB), none from the next one (20.861) to 100 rad/s.
+        let specs = Specs::paper();
+        let setup = Setup::new(&UncertaintyBox::paper(), &specs, &Options::default()).unwrap();
+        let w = setup.feedback_up_to(&specs).unwrap();
+        assert!((w - PAPER_FEEDBACK_UP_TO).abs() < 1e-3, "{w}");
+        let spread = |t: &Template| t.extents().1.1 - t.extents().1.0;
+        let templates = || setup.design_templates.iter().chain(&setup.guard_templates);
+        assert!(templates().filter(|t| t.w > w && t.w <= 100.0).all(|t| spread(t) <= allowed_at(&specs, t.w)));
+        // Tracking is asked up to the top design frequency only: with the design frequencies up
+        // to 10 rad/s (where the plant spreads 14.9 dB against 7.9 allowed), 10 rad/s.
+        let to_10 = Specs { frequencies: specs.frequencies[..7].to_vec(), ..specs.clone() };
+        assert_eq!(setup.feedback_up_to(&to_10), Some(10.0));
+        // A tolerance of 40 dB everywhere holds every plant: no feedback is asked for.
+        let upper = Tf { num: specs.lower.num.scale(100.0), den: specs.lower.den.clone() };
+        assert_eq!(setup.feedback_up_to(&Specs { upper, ..specs.clone() }), None);
+    }
+
+    #[test]
     fn a_spec_no_controller_meets_is_reported_as_such_not_as_a_shaping_failure() {
         // M = 0.9 asks |L/(1+L)| <= 0.9 of every plant, so |L| below about 19 dB, while the
         // tracking spread allowed at 0.01 rad/s (0.04 dB) needs a far larger loop gain there.
@@ -1256,7 +1308,8 @@ mod tests {
                     evaluations,
                     budget,
                     stopped,
-                }) => (structures, best, frequency, bound, violation_db, evaluations, budget, stopped),
+                    feedback_up_to,
+                }) => (structures, best, frequency, bound, violation_db, evaluations, budget, stopped, feedback_up_to),
                 other => panic!("{other:?}"),
             }
         };

@@ -79,6 +79,17 @@ fn advice(stopped: Option<Stop>) -> &'static str {
     }
 }
 
+/// Up to where the tracking spec asks for feedback, beside the paper's actuator.
+fn feedback(up_to: Option<f64>) -> String {
+    up_to.map_or(String::new(), |w| {
+        format!(
+            "; the plant set's own spread exceeds the tracking tolerance up to {w:.1} rad/s, so the loop must keep \
+             gain up to there ({:.1} rad/s for the paper's actuator)",
+            super::engine::PAPER_FEEDBACK_UP_TO
+        )
+    })
+}
+
 /// The kinds of `bounds`, joined with "and".
 fn kinds(bounds: &[BoundKind]) -> String {
     bounds.iter().map(BoundKind::to_string).collect::<Vec<_>>().join(" and ")
@@ -133,9 +144,10 @@ pub enum QftDesignError {
     /// its candidate; only a richer structure helps).
     #[error(
         "no design found: the closest candidate ({best}) misses the {bound} bound at {frequency:.4} rad/s \
-         by {} dB; tried {} in {seconds:.1} s, {evaluations} of {budget} shapes scored; {}{RICHER}",
+         by {} dB; tried {} in {seconds:.1} s, {evaluations} of {budget} shapes scored{}; {}{RICHER}",
         three_digits(*.violation_db),
         .structures.join(", "),
+        feedback(*.feedback_up_to),
         advice(*.stopped)
     )]
     NotFound {
@@ -148,6 +160,9 @@ pub enum QftDesignError {
         evaluations: usize,
         budget: usize,
         stopped: Option<Stop>,
+        /// Up to where the tracking spec asks for feedback, rad/s
+        /// ([`super::engine::feedback_up_to`]): how hard the box is, whatever the search did.
+        feedback_up_to: Option<f64>,
     },
     /// No stable minimum-phase prefilter of the order (or of any order up to the limit tried)
     /// keeps every plant's `|F T|` in `[|Bl|, |Bu|]`; `frequency` is where the band is narrowest.
