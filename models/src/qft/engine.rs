@@ -884,15 +884,19 @@ pub const PAPER_FEEDBACK_UP_TO: f64 = 18.937;
 /// frequency, up to the highest design frequency, where the plant set's own gain spread exceeds
 /// the allowed tracking spread. A loop of vanishing gain has `|T| = |L|`, whose spread is the
 /// plant's, so below that frequency the loop must keep gain. It tells how hard a box is before
-/// any search: [`PAPER_FEEDBACK_UP_TO`] for the paper's actuator (whose loop crosses over at 17.1 rad/s),
-/// 27.9 for `worn-valve`; of the zoo, the boxes the engine designs ask for at most 34 rad/s and
-/// 12 of the 13 it does not, 45 to 100 (README). `None` where the plant's spread is within the
-/// tolerance at every frequency.
+/// any search: [`PAPER_FEEDBACK_UP_TO`] for the paper's actuator (whose loop crosses over at
+/// 17.1 rad/s), 27.9 for `worn-valve`; of the zoo, the boxes the engine designs ask for at most
+/// 34 rad/s and 12 of the 13 it does not, 45 to 100 (README). `None` where the plant's spread is
+/// within the tolerance at every frequency.
 pub fn feedback_up_to<'t>(templates: impl IntoIterator<Item = &'t Template>, specs: &Specs) -> Option<f64> {
     let top = specs.frequencies[specs.frequencies.len() - 1];
     templates
         .into_iter()
-        .filter(|t| t.w <= top && t.extents().1.1 - t.extents().1.0 > allowed_at(specs, t.w))
+        .filter(|t| t.w <= top)
+        .filter(|t| {
+            let (_, (lowest, highest)) = t.extents();
+            highest - lowest > allowed_at(specs, t.w)
+        })
         .map(|t| t.w)
         .max_by(f64::total_cmp)
 }
