@@ -279,7 +279,7 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         s += &format!(
             "the plant set's own spread exceeds the tracking tolerance up to {w:.1} rad/s: the loop keeps gain up to there \
              ({:.1} rad/s for the paper's actuator)\n",
-            engine::PAPER_FEEDBACK_UP_TO
+            models::qft::specs::PAPER_FEEDBACK_UP_TO
         );
     }
     s += "\n";

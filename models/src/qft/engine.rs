@@ -191,7 +191,7 @@ pub struct Outcome {
     pub budget: usize,
     /// The cost the plant's gain suggests ([`reference_cost`]), V/N.
     pub reference_cost: f64,
-    /// Up to where the tracking spec asks for feedback ([`feedback_up_to`]), rad/s.
+    /// Up to where the tracking spec asks for feedback ([`Specs::feedback_up_to`]), rad/s.
     pub feedback_up_to: Option<f64>,
     /// Frequencies the correction added, with the kind of bound added there.
     pub corrections: Vec<(f64, BoundKind)>,
@@ -292,11 +292,6 @@ fn bounds_for(template: &Template, list: &[PointSpec], o: &Options) -> Result<Ve
         .collect()
 }
 
-/// The allowed tracking spread at `w`, dB.
-fn allowed_at(specs: &Specs, w: f64) -> f64 {
-    specs.upper.mag_db(w) - specs.lower.mag_db(w)
-}
-
 /// The design with controller `k`, prefilter `f` and the specs' frequencies replaced by `freqs`.
 fn with_frequencies(k: &Tf, f: &Tf, specs: &Specs, freqs: &[f64]) -> Design {
     Design {
@@ -322,7 +317,7 @@ fn dense_violation(
     (0..tracking.frequencies.len())
         .map(|i| (tracking.frequencies[i], tracking.spread_db[i] - (1.0 - 0.5 * reserve) * tracking.allowed_db[i]))
         .filter(|&(_, excess)| excess > 0.0)
-        .max_by(|a, b| (a.1 / allowed_at(specs, a.0)).total_cmp(&(b.1 / allowed_at(specs, b.0))))
+        .max_by(|a, b| (a.1 / specs.allowed_db_at(a.0)).total_cmp(&(b.1 / specs.allowed_db_at(b.0))))
         .map(|(w, excess)| (w, BoundKind::Tracking, excess))
 }
 
@@ -829,7 +824,7 @@ impl PointBounds {
 /// holds for every controller. Called only where the design's tighter bounds already leave no
 /// overlap, so a design pays for the extra bounds only then.
 fn check_spec_feasible(t: &Template, specs: &Specs, o: &Options) -> Result<(), QftDesignError> {
-    let mut list = vec![PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }];
+    let mut list = vec![PointSpec::Tracking { allowed_db: specs.allowed_db_at(t.w) }];
     list.extend(point_specs(specs, t.w, 0.0));
     let together = bounds_for(t, &list, o)?;
     if jointly_satisfiable(&together) {
@@ -871,34 +866,10 @@ impl Setup {
         Ok(Setup { plants, nominal, dense, design_templates, guard_templates })
     }
 
-    /// [`feedback_up_to`] over the design and guard templates.
+    /// [`Specs::feedback_up_to`] over the design and guard templates.
     fn feedback_up_to(&self, specs: &Specs) -> Option<f64> {
-        feedback_up_to(self.design_templates.iter().chain(&self.guard_templates), specs)
+        specs.feedback_up_to(self.design_templates.iter().chain(&self.guard_templates))
     }
-}
-
-/// [`feedback_up_to`] for the paper's actuator and specs, rad/s.
-pub const PAPER_FEEDBACK_UP_TO: f64 = 18.937;
-
-/// The frequency up to which the tracking spec asks for feedback: the highest design or guard
-/// frequency, up to the highest design frequency, where the plant set's own gain spread exceeds
-/// the allowed tracking spread. A loop of vanishing gain has `|T| = |L|`, whose spread is the
-/// plant's, so below that frequency the loop must keep gain. It tells how hard a box is before
-/// any search: [`PAPER_FEEDBACK_UP_TO`] for the paper's actuator (whose loop crosses over at
-/// 17.1 rad/s), 27.9 for `worn-valve`; of the zoo, the boxes the engine designs ask for at most
-/// 34 rad/s and 12 of the 13 it does not, 45 to 100 (README). `None` where the plant's spread is
-/// within the tolerance at every frequency.
-pub fn feedback_up_to<'t>(templates: impl IntoIterator<Item = &'t Template>, specs: &Specs) -> Option<f64> {
-    let top = specs.frequencies[specs.frequencies.len() - 1];
-    templates
-        .into_iter()
-        .filter(|t| t.w <= top)
-        .filter(|t| {
-            let (_, (lowest, highest)) = t.extents();
-            highest - lowest > allowed_at(specs, t.w)
-        })
-        .map(|t| t.w)
-        .max_by(f64::total_cmp)
 }
 
 /// The frequency range of the search variables: from the lowest design frequency to ten times
@@ -954,10 +925,10 @@ fn design_frequency_bounds(
 /// empty, the attempt fails; where it is empty with the whole allowed spread too, no controller
 /// of any structure meets it and the design ends.
 fn tracking_bound(t: &Template, specs: &Specs, o: &Options, reserve: f64) -> Result<Vec<Bound>, Failure> {
-    let tracking = PointSpec::Tracking { allowed_db: (1.0 - reserve) * allowed_at(specs, t.w) };
+    let tracking = PointSpec::Tracking { allowed_db: (1.0 - reserve) * specs.allowed_db_at(t.w) };
     match bounds_for(t, &[tracking], o) {
         Err(e @ QftDesignError::EmptyBound { .. })
-            if bounds_for(t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o).is_err() =>
+            if bounds_for(t, &[PointSpec::Tracking { allowed_db: specs.allowed_db_at(t.w) }], o).is_err() =>
         {
             Err(Failure::Error(e))
         }
@@ -1054,7 +1025,7 @@ fn design_with_reserve(
         time.templates += clock.elapsed().as_secs_f64();
         let clock = Instant::now();
         let list = match kind {
-            BoundKind::Tracking => vec![PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * allowed_at(specs, w) }],
+            BoundKind::Tracking => vec![PointSpec::Tracking { allowed_db: (1.0 - o.reserve) * specs.allowed_db_at(w) }],
             _ => point_specs(specs, w, M_MARGIN),
         };
         bounds.extend(bounds_for(&t, &list, o)?);
@@ -1194,7 +1165,7 @@ pub fn shape_at_design_frequencies(
         crate::qft::bounds::u_contour(specs.m, crate::qft::templates::high_frequency_spread(uncertainty), o.phase_step);
     let mut bounds = Vec::new();
     for t in Template::at(&plants, &nominal, &specs.frequencies) {
-        bounds.extend(bounds_for(&t, &[PointSpec::Tracking { allowed_db: allowed_at(specs, t.w) }], o)?);
+        bounds.extend(bounds_for(&t, &[PointSpec::Tracking { allowed_db: specs.allowed_db_at(t.w) }], o)?);
         bounds.push(Bound { w: t.w, ..u.clone() });
     }
     let pair = o.pair.unwrap_or_else(|| default_pair(&specs.frequencies));
@@ -1237,10 +1208,10 @@ mod tests {
         let specs = Specs::paper();
         let setup = Setup::new(&UncertaintyBox::paper(), &specs, &Options::default()).unwrap();
         let w = setup.feedback_up_to(&specs).unwrap();
-        assert!((w - PAPER_FEEDBACK_UP_TO).abs() < 1e-3, "{w}");
+        assert!((w - crate::qft::specs::PAPER_FEEDBACK_UP_TO).abs() < 1e-3, "{w}");
         let spread = |t: &Template| t.extents().1.1 - t.extents().1.0;
         let templates = || setup.design_templates.iter().chain(&setup.guard_templates);
-        assert!(templates().filter(|t| t.w > w && t.w <= 100.0).all(|t| spread(t) <= allowed_at(&specs, t.w)));
+        assert!(templates().filter(|t| t.w > w && t.w <= 100.0).all(|t| spread(t) <= specs.allowed_db_at(t.w)));
         // Tracking is asked up to the top design frequency only: with the design frequencies up
         // to 10 rad/s (where the plant spreads 14.9 dB against 7.9 allowed), 10 rad/s.
         let to_10 = Specs { frequencies: specs.frequencies[..7].to_vec(), ..specs.clone() };

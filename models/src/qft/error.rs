@@ -85,7 +85,7 @@ fn feedback(up_to: Option<f64>) -> String {
         format!(
             "; the plant set's own spread exceeds the tracking tolerance up to {w:.1} rad/s, so the loop must keep \
              gain up to there ({:.1} rad/s for the paper's actuator)",
-            super::engine::PAPER_FEEDBACK_UP_TO
+            super::specs::PAPER_FEEDBACK_UP_TO
         )
     })
 }
@@ -161,7 +161,7 @@ pub enum QftDesignError {
         budget: usize,
         stopped: Option<Stop>,
         /// Up to where the tracking spec asks for feedback, rad/s
-        /// ([`super::engine::feedback_up_to`]): how hard the box is, whatever the search did.
+        /// ([`super::specs::Specs::feedback_up_to`]): how hard the box is, whatever the search did.
         feedback_up_to: Option<f64>,
     },
     /// No stable minimum-phase prefilter of the order (or of any order up to the limit tried)

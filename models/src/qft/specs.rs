@@ -8,6 +8,7 @@ use serde::Serialize;
 use crate::lti::poly::Poly;
 use crate::lti::tf::{Tf, logspace};
 use crate::qft::bounds::{BoundKind, PointSpec};
+use crate::qft::templates::Template;
 
 /// The dense frequency grid of the analysis: `n` log-spaced points from 0.01 to 1000 rad/s.
 pub fn dense_grid(n: usize) -> Vec<f64> {
@@ -19,6 +20,11 @@ pub const PAPER_FREQUENCIES: [f64; 10] = [0.01, 0.05, 0.1, 0.5, 1.0, 5.0, 10.0, 
 
 /// The paper's robust stability bound on `|L/(1+L)|` (about 3 dB gain margin).
 pub const PAPER_M: f64 = 1.4;
+
+/// [`Specs::feedback_up_to`] of the paper's specs for the paper's actuator (its 3^10 grid at the
+/// design frequencies and the engine's guard frequencies), rad/s; its loop crosses over at
+/// 17.1 rad/s.
+pub const PAPER_FEEDBACK_UP_TO: f64 = 18.937;
 
 /// What a design must meet.
 #[derive(Debug, Clone, PartialEq)]
@@ -186,7 +192,33 @@ impl Specs {
 
     /// `|Bu| dB - |Bl| dB` at each design frequency: the spread the plant set may have.
     pub fn allowed_db(&self) -> Vec<f64> {
-        self.frequencies.iter().map(|&w| self.upper.mag_db(w) - self.lower.mag_db(w)).collect()
+        self.frequencies.iter().map(|&w| self.allowed_db_at(w)).collect()
+    }
+
+    /// `|Bu| dB - |Bl| dB` at `w` rad/s.
+    pub fn allowed_db_at(&self, w: f64) -> f64 {
+        self.upper.mag_db(w) - self.lower.mag_db(w)
+    }
+
+    /// The frequency up to which the tracking spec asks for feedback: the highest frequency of
+    /// `templates`, up to the highest design frequency, where the plant set's own gain spread
+    /// exceeds the allowed tracking spread. A loop of vanishing gain has `|T| = |L|`, whose
+    /// spread is the plant's, so below that frequency the loop must keep gain. It tells how hard
+    /// a box is before any search: [`PAPER_FEEDBACK_UP_TO`] for the paper's actuator, 27.9 rad/s
+    /// for `worn-valve`; of the zoo, the boxes the engine designs ask for at most 34 rad/s and
+    /// 12 of the 13 it does not, 45 to 100 (README). `None` where the plant's spread is within
+    /// the tolerance at every frequency.
+    pub fn feedback_up_to<'t>(&self, templates: impl IntoIterator<Item = &'t Template>) -> Option<f64> {
+        let top = self.frequencies[self.frequencies.len() - 1];
+        templates
+            .into_iter()
+            .filter(|t| t.w <= top)
+            .filter(|t| {
+                let (_, (lowest, highest)) = t.extents();
+                highest - lowest > self.allowed_db_at(t.w)
+            })
+            .map(|t| t.w)
+            .max_by(f64::total_cmp)
     }
 }
 
