@@ -276,11 +276,7 @@ fn summary(o: &Outcome, out: &std::path::Path) -> String {
         o.reference_cost
     );
     if let Some(w) = o.feedback_up_to {
-        s += &format!(
-            "the plant set's own spread exceeds the tracking tolerance up to {w:.1} rad/s: the loop keeps gain up to there \
-             ({:.1} rad/s for the paper's actuator)\n",
-            models::qft::specs::PAPER_FEEDBACK_UP_TO
-        );
+        s += &format!("{}\n", models::qft::specs::feedback_asked(w));
     }
     s += "\n";
     s += "  w rad/s |  spread  allowed     margin | |FT|max    |Bu|     margin | |FT|min    |Bl|     margin\n";

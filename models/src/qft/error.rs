@@ -79,15 +79,9 @@ fn advice(stopped: Option<Stop>) -> &'static str {
     }
 }
 
-/// Up to where the tracking spec asks for feedback, beside the paper's actuator.
+/// Up to where the tracking spec asks for feedback, as a clause of the message.
 fn feedback(up_to: Option<f64>) -> String {
-    up_to.map_or(String::new(), |w| {
-        format!(
-            "; the plant set's own spread exceeds the tracking tolerance up to {w:.1} rad/s, so the loop must keep \
-             gain up to there ({:.1} rad/s for the paper's actuator)",
-            super::specs::PAPER_FEEDBACK_UP_TO
-        )
-    })
+    up_to.map_or(String::new(), |w| format!("; {}", super::specs::feedback_asked(w)))
 }
 
 /// The kinds of `bounds`, joined with "and".

@@ -26,6 +26,15 @@ pub const PAPER_M: f64 = 1.4;
 /// 17.1 rad/s.
 pub const PAPER_FEEDBACK_UP_TO: f64 = 18.937;
 
+/// What [`Specs::feedback_up_to`] = `w` means, beside the paper's actuator: the sentence of the
+/// design summary and of a not-found message.
+pub fn feedback_asked(w: f64) -> String {
+    format!(
+        "the plant set's own spread exceeds the tracking tolerance up to {w:.1} rad/s, so the loop must keep gain up \
+         to there ({PAPER_FEEDBACK_UP_TO:.1} rad/s for the paper's actuator)"
+    )
+}
+
 /// What a design must meet.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Specs {
